@@ -1,0 +1,338 @@
+"""A sampled random potential as an immutable value object: V, ∇V, ∇∇V anywhere.
+
+Two representations (docs/potentials.md, "Conventions"), coordinates relative to
+the box origin (x0, y0):
+
+* sine box:  V = Σ_{m,n>=1} A_mn sin(k_x x) sin(k_y y), k = π(m/Lx, n/Ly);
+  defined everywhere as the odd continuation, period (2Lx, 2Ly);
+* periodic:  V = Re Σ_{m=-Mx..Mx, n=0..My} c_mn exp(i k·x), k = 2π(m/Lx, n/Ly),
+  with c_mn = a - i b on the half plane (n = 0, m < 0 are zero), period (Lx, Ly).
+
+Evaluation methods (compared in docs/benchmarks.md):
+
+* ``direct``: the series itself, separable: per point the 1D factors
+  exp(i k_x x), exp(i k_y y) by a cumulative product, then one small GEMM
+  (points × Mx) @ (Mx × My) per derivative order in x. Exact to round-off.
+* ``spectral_hermite``: exact V and derivatives up to third order on a grid over a
+  full period by FFT; V, V_x and V_y each interpolated by bicubic Hermite
+  interpolation (values, first and mixed derivatives at the cell corners). The
+  returned Hessian is the exact Jacobian of the returned gradient (consistent
+  Newton linearisation), symmetric only to interpolation accuracy.
+* ``grid_fd_bilinear``: the paper's section VI.B: V on the grid by FFT, ∇V and ∇∇V by
+  central finite differences, bilinear interpolation.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from fenics_filament.potentials.parameters import EVALUATIONS, PotentialParameters
+from fenics_filament.potentials.spectra import periodic_wavenumbers, sine_wavenumbers
+
+
+@dataclass(frozen=True)
+class GridSample:
+    """V and the force -∇V on a regular grid of the box; arrays indexed [i, j] = (x_i, y_j)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    value: np.ndarray
+    force: np.ndarray
+
+
+def _as_points(points) -> np.ndarray:
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise ValueError(f"points must have shape (N, 2), got {points.shape}")
+    return points
+
+
+def _phase_powers(theta: np.ndarray, count: int) -> np.ndarray:
+    """exp(i m θ) for m = 1..count, shape (N, count), by a cumulative product."""
+    base = np.exp(1j * theta)
+    return np.cumprod(np.broadcast_to(base[:, None], (theta.size, count)), axis=1)
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    array = np.array(array)
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class RandomField:
+    """One realisation of a quenched random potential (paper, section II).
+
+    ``amplitudes``: real (Mx, My) array A_mn for the sine box, complex (2Mx+1, My+1)
+    array c_mn for the periodic box (see module docstring). Build it with
+    :func:`fenics_filament.potentials.sample_field`.
+    """
+
+    params: PotentialParameters
+    amplitudes: np.ndarray
+    realisation: int = 0
+
+    def __post_init__(self):
+        object.__setattr__(self, "amplitudes", _readonly(self.amplitudes))
+
+    # ------------------------------------------------------------------ public API
+    def value(self, points, method: str | None = None) -> np.ndarray:
+        """V at ``points`` (N, 2), shape (N,), in pN."""
+        if self._method(method) == "direct":
+            return self._direct(_as_points(points), order=0)[0]
+        return self.evaluate(points, method)[0]
+
+    def gradient(self, points, method: str | None = None) -> np.ndarray:
+        """∇V at ``points`` (N, 2), shape (N, 2); the force per length is -∇V."""
+        if self._method(method) == "direct":
+            return self._direct(_as_points(points), order=1)[1]
+        return self.evaluate(points, method)[1]
+
+    def hessian(self, points, method: str | None = None) -> np.ndarray:
+        """∇∇V at ``points`` (N, 2), shape (N, 2, 2)."""
+        return self.evaluate(points, method)[2]
+
+    def evaluate(self, points, method: str | None = None):
+        """(V, ∇V, ∇∇V) at ``points`` (N, 2): shapes (N,), (N, 2), (N, 2, 2).
+
+        ``method`` overrides ``params.evaluation`` (one of ``EVALUATIONS``).
+        """
+        points = _as_points(points)
+        method = self._method(method)
+        if method == "direct":
+            return self._direct(points, order=2)
+        if method == "spectral_hermite":
+            return self._spectral_hermite(points)
+        return self._grid_fd_bilinear(points)
+
+    def on_grid(self, nx: int, ny: int) -> GridSample:
+        """V and -∇V (exact series) on nx × ny points spanning the box, edges included."""
+        (x0, y0), (lx, ly) = self.params.origin, self.params.box
+        x = np.linspace(x0, x0 + lx, nx)
+        y = np.linspace(y0, y0 + ly, ny)
+        fx, dfx = self._factors(x - x0, axis=0)
+        fy, dfy = self._factors(y - y0, axis=1)
+        a = self.amplitudes
+        value = np.real(fx @ a @ fy.T)
+        force = -np.stack([np.real(dfx @ a @ fy.T), np.real(fx @ a @ dfy.T)], axis=-1)
+        return GridSample(x=x, y=y, value=value, force=force)
+
+    # ------------------------------------------------------------------ internals
+    def _method(self, method: str | None) -> str:
+        method = self.params.evaluation if method is None else method
+        if method not in EVALUATIONS:
+            raise ValueError(f"unknown evaluation {method!r}; one of {EVALUATIONS}")
+        return method
+
+    @property
+    def _is_sine(self) -> bool:
+        return self.params.boundary == "sine"
+
+    @functools.cached_property
+    def _wavenumbers(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._is_sine:
+            return sine_wavenumbers(self.params)
+        return periodic_wavenumbers(self.params)
+
+    def _factors(self, s: np.ndarray, axis: int):
+        """1D factors along ``axis`` and their derivative, shape (len(s), modes).
+
+        Sine box: sin(k s), k cos(k s) for m = 1..M. Periodic: exp(i k s) and
+        i k exp(i k s) for m = -M..M (x) or 0..M (y).
+        """
+        k = self._wavenumbers[axis]
+        count = self.params.modes[axis]
+        step = (np.pi if self._is_sine else 2 * np.pi) / self.params.box[axis]
+        pos = _phase_powers(step * s, count)
+        if self._is_sine:
+            return pos.imag, pos.real * k
+        ones = np.ones((s.size, 1), dtype=complex)
+        e = np.hstack([np.conj(pos[:, ::-1]), ones, pos]) if axis == 0 else np.hstack([ones, pos])
+        return e, e * (1j * k)
+
+    def _direct(self, points: np.ndarray, order: int):
+        """The series summed exactly: separable factors and one GEMM per x-derivative."""
+        x0, y0 = self.params.origin
+        kx, ky = self._wavenumbers
+        n = points.shape[0]
+        a = self.amplitudes
+        if self._is_sine:
+            sx, cxk = self._factors(points[:, 0] - x0, axis=0)
+            sy, cyk = self._factors(points[:, 1] - y0, axis=1)
+            blocks = [sx, cxk, -sx * kx**2][: order + 1]
+            p = np.vstack(blocks) @ a  # (order+1)·N × My
+            p0 = p[:n]
+            v = np.einsum("ij,ij->i", p0, sy)
+            if order == 0:
+                return (v,)
+            p1 = p[n : 2 * n]
+            grad = np.stack([np.einsum("ij,ij->i", p1, sy), np.einsum("ij,ij->i", p0, cyk)], -1)
+            if order == 1:
+                return v, grad
+            p2 = p[2 * n :]
+            hxy = np.einsum("ij,ij->i", p1, cyk)
+            hess = np.empty((n, 2, 2))
+            hess[:, 0, 0] = np.einsum("ij,ij->i", p2, sy)
+            hess[:, 0, 1] = hess[:, 1, 0] = hxy
+            hess[:, 1, 1] = -np.einsum("ij,ij->i", p0, sy * ky**2)
+            return v, grad, hess
+        ex, _ = self._factors(points[:, 0] - x0, axis=0)
+        ey, _ = self._factors(points[:, 1] - y0, axis=1)
+        ikx, iky = 1j * kx, 1j * ky
+        blocks = [ex, ex * ikx, ex * ikx**2][: order + 1]
+        p = np.vstack(blocks) @ a
+        p0 = p[:n]
+        v = np.einsum("ij,ij->i", p0, ey).real
+        if order == 0:
+            return (v,)
+        p1 = p[n : 2 * n]
+        eyk = ey * iky
+        grad = np.stack(
+            [np.einsum("ij,ij->i", p1, ey).real, np.einsum("ij,ij->i", p0, eyk).real], -1
+        )
+        if order == 1:
+            return v, grad
+        p2 = p[2 * n :]
+        hxy = np.einsum("ij,ij->i", p1, eyk).real
+        hess = np.empty((n, 2, 2))
+        hess[:, 0, 0] = np.einsum("ij,ij->i", p2, ey).real
+        hess[:, 0, 1] = hess[:, 1, 0] = hxy
+        hess[:, 1, 1] = np.einsum("ij,ij->i", p0, ey * iky**2).real
+        return v, grad, hess
+
+    # ---- gridded methods over one full period of the (continued) field
+    @functools.cached_property
+    def _period_grid(self):
+        """(full coefficient array F over the period grid, period, spacing)."""
+        nx, ny = self.params.grid_intervals()
+        lx, ly = self.params.box
+        mx, my = self.params.modes
+        a = self.amplitudes
+        if self._is_sine:
+            gx, gy, period = 2 * nx, 2 * ny, (2 * lx, 2 * ly)
+            f = np.zeros((gx, gy), dtype=complex)
+            m, n = np.arange(1, mx + 1), np.arange(1, my + 1)
+            for sm in (1, -1):
+                for sn in (1, -1):
+                    f[np.ix_(sm * m % gx, sn * n % gy)] += -0.25 * sm * sn * a
+        else:
+            gx, gy, period = nx, ny, (lx, ly)
+            f = np.zeros((gx, gy), dtype=complex)
+            m, n = np.arange(-mx, mx + 1), np.arange(0, my + 1)
+            f[np.ix_(m % gx, n % gy)] += 0.5 * a
+            f[np.ix_(-m % gx, -n % gy)] += 0.5 * np.conj(a)
+        spacing = (period[0] / gx, period[1] / gy)
+        return f, period, spacing
+
+    def _synthesise(self, dx: int, dy: int) -> np.ndarray:
+        """∂_x^dx ∂_y^dy V on the period grid, exactly, by one inverse FFT."""
+        f, period, _ = self._period_grid
+        gx, gy = f.shape
+        kx = 2 * np.pi * np.fft.fftfreq(gx, d=period[0] / gx)
+        ky = 2 * np.pi * np.fft.fftfreq(gy, d=period[1] / gy)
+        spectrum = f * ((1j * kx[:, None]) ** dx * (1j * ky[None, :]) ** dy)
+        return np.real(np.fft.ifft2(spectrum)) * (gx * gy)
+
+    def _cell(self, points: np.ndarray):
+        """Wrapped cell indices (i0, i1, j0, j1) and local coordinates (t, u) in [0, 1)."""
+        f, period, (hx, hy) = self._period_grid
+        gx, gy = f.shape
+        x0, y0 = self.params.origin
+        sx = np.mod(points[:, 0] - x0, period[0]) / hx
+        sy = np.mod(points[:, 1] - y0, period[1]) / hy
+        i0, j0 = np.floor(sx).astype(np.intp), np.floor(sy).astype(np.intp)
+        t, u = sx - i0, sy - j0
+        i0, j0 = i0 % gx, j0 % gy
+        return i0, (i0 + 1) % gx, j0, (j0 + 1) % gy, t, u
+
+    @functools.cached_property
+    def _hermite_data(self) -> np.ndarray:
+        """Stack [V, Vx, Vy, Vxy, Vxx, Vyy, Vxxy, Vxyy] on the period grid, (Gx, Gy, 8)."""
+        orders = [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (0, 2), (2, 1), (1, 2)]
+        return _readonly(np.stack([self._synthesise(*o) for o in orders], axis=-1))
+
+    def _spectral_hermite(self, points: np.ndarray):
+        data = self._hermite_data
+        _, _, (hx, hy) = self._period_grid
+        i0, i1, j0, j1, t, u = self._cell(points)
+        corners = np.stack([data[i0, j0], data[i1, j0], data[i0, j1], data[i1, j1]], axis=1)
+        tx = _hermite_basis(t, hx)  # (value weights, slope weights) and their d/dx
+        ty = _hermite_basis(u, hy)
+        # field index triples (f, f_x, f_y, f_xy) for V, V_x, V_y
+        fields = {"v": (0, 1, 2, 3), "vx": (1, 4, 3, 6), "vy": (2, 3, 5, 7)}
+        out = {}
+        for name, idx in fields.items():
+            out[name] = _hermite_eval(corners[:, :, idx], tx, ty)
+        v = out["v"][0]
+        grad = np.stack([out["vx"][0], out["vy"][0]], axis=-1)
+        hess = np.empty((points.shape[0], 2, 2))
+        hess[:, 0, 0], hess[:, 0, 1] = out["vx"][1], out["vx"][2]
+        hess[:, 1, 0], hess[:, 1, 1] = out["vy"][1], out["vy"][2]
+        return v, grad, hess
+
+    @functools.cached_property
+    def _fd_data(self) -> np.ndarray:
+        """The paper's grid: V by FFT, then central differences: [V, Vx, Vy, Vxx, Vxy, Vyy]."""
+        _, _, (hx, hy) = self._period_grid
+        v = self._synthesise(0, 0)
+
+        def ddx(f):
+            return (np.roll(f, -1, axis=0) - np.roll(f, 1, axis=0)) / (2 * hx)
+
+        def ddy(f):
+            return (np.roll(f, -1, axis=1) - np.roll(f, 1, axis=1)) / (2 * hy)
+
+        vx, vy = ddx(v), ddy(v)
+        hxy = 0.5 * (ddy(vx) + ddx(vy))
+        return _readonly(np.stack([v, vx, vy, ddx(vx), hxy, ddy(vy)], axis=-1))
+
+    def _grid_fd_bilinear(self, points: np.ndarray):
+        data = self._fd_data
+        i0, i1, j0, j1, t, u = self._cell(points)
+        w = [(1 - t) * (1 - u), t * (1 - u), (1 - t) * u, t * u]
+        vals = (
+            data[i0, j0] * w[0][:, None]
+            + data[i1, j0] * w[1][:, None]
+            + data[i0, j1] * w[2][:, None]
+            + data[i1, j1] * w[3][:, None]
+        )
+        hess = vals[:, [3, 4, 4, 5]].reshape(-1, 2, 2)
+        return vals[:, 0], vals[:, 1:3].copy(), hess
+
+
+def _hermite_basis(t: np.ndarray, h: float):
+    """Cubic Hermite weights on a cell of width h: value/slope weights at both nodes.
+
+    Returns (w, dw) with w[:, 0:2] the value weights at nodes 0, 1, w[:, 2:4] the
+    slope weights (already times h), and dw their derivatives in physical units.
+    """
+    t2, t3 = t * t, t * t * t
+    w = np.stack([2 * t3 - 3 * t2 + 1, -2 * t3 + 3 * t2, h * (t3 - 2 * t2 + t), h * (t3 - t2)], 1)
+    dw = np.stack(
+        [6 * t2 - 6 * t, -6 * t2 + 6 * t, h * (3 * t2 - 4 * t + 1), h * (3 * t2 - 2 * t)], 1
+    )
+    return w, dw / h
+
+
+def _hermite_eval(c: np.ndarray, tx, ty):
+    """Bicubic Hermite value, d/dx, d/dy from corner data c (N, 4 corners, [f, fx, fy, fxy]).
+
+    Corner order (i0,j0), (i1,j0), (i0,j1), (i1,j1).
+    """
+    wx, dwx = tx
+    wy, dwy = ty
+    # tensor of corner weights: corner (a, b) with a, b in {0, 1}
+    f, fx, fy, fxy = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
+    ax = np.array([0, 1, 0, 1])
+    by = np.array([0, 0, 1, 1])
+    vx_w, sx_w = wx[:, ax], wx[:, ax + 2]
+    vy_w, sy_w = wy[:, by], wy[:, by + 2]
+    dvx_w, dsx_w = dwx[:, ax], dwx[:, ax + 2]
+    dvy_w, dsy_w = dwy[:, by], dwy[:, by + 2]
+    value = np.sum(f * vx_w * vy_w + fx * sx_w * vy_w + fy * vx_w * sy_w + fxy * sx_w * sy_w, 1)
+    ddx = np.sum(f * dvx_w * vy_w + fx * dsx_w * vy_w + fy * dvx_w * sy_w + fxy * dsx_w * sy_w, 1)
+    ddy = np.sum(f * vx_w * dvy_w + fx * sx_w * dvy_w + fy * vx_w * dsy_w + fxy * sx_w * dsy_w, 1)
+    return value, ddx, ddy

@@ -1,0 +1,203 @@
+"""Parameters of a quenched random potential: the scene's ``[potential]`` table.
+
+Validated on construction; every bad value raises
+:class:`fenics_filament.errors.SceneError` naming ``potential.<field>``.
+Conventions (sine box vs periodic box, the mode cut-off) are derived in
+``docs/potentials.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from fenics_filament.errors import SceneError
+
+#: The three statistical weights of the paper, section II "The model".
+KINDS = ("energy_controlled", "force_controlled", "exponential")
+
+#: ``sine``: the paper's box, V = Σ V_k sin(k_x x) sin(k_y y), k = π(m, n)/L
+#: (Eq. Distrib-for-pot-Fourier); ``periodic``: stationary field on the torus.
+BOUNDARIES = ("sine", "periodic")
+
+#: Evaluation methods of :class:`RandomField` (measured in docs/benchmarks.md).
+EVALUATIONS = ("direct", "spectral_hermite", "grid_fd_bilinear")
+
+#: Default evaluation: chosen from the benchmark table in docs/benchmarks.md.
+DEFAULT_EVALUATION = "direct"
+
+#: Default grid resolution of the gridded methods: points per shortest wavelength.
+DEFAULT_POINTS_PER_WAVELENGTH = 16
+
+
+def _fail(field: str, message: str) -> SceneError:
+    return SceneError(f"potential.{field}", message)
+
+
+def _real(field: str, value: Any) -> float:
+    """A finite real number (ints accepted, bools and strings refused)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise _fail(field, f"must be a number (got {type(value).__name__} {value!r})")
+    value = float(value)
+    if not math.isfinite(value):
+        raise _fail(field, f"must be finite (got {value})")
+    return value
+
+
+def _integer(field: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise _fail(field, f"must be an integer (got {type(value).__name__} {value!r})")
+    return int(value)
+
+
+def _pair(field: str, value: Any, convert) -> tuple:
+    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != 2:
+        raise _fail(field, f"must be a pair [x, y] (got {value!r})")
+    return (convert(field, value[0]), convert(field, value[1]))
+
+
+def _choice(field: str, value: Any, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise _fail(field, f"must be one of {', '.join(allowed)} (got {value!r})")
+    return value
+
+
+@dataclass(frozen=True)
+class PotentialParameters:
+    """A Gaussian quenched random potential V(x, y) (paper, section II).
+
+    Fields (units µm, pN):
+
+    ``kind``
+        ``energy_controlled`` (Eq. potential-distribution-1),
+        ``force_controlled`` (Eq. Force-Distribution / Distrib-for-pot-Fourier) or
+        ``exponential`` (Eq. Exponential-suppression).
+    ``amplitude``
+        V0 in pN (V is an energy per length), ``>= 0``.
+    ``correlation_length``
+        ξ in µm, ``> 0``.
+    ``box``
+        [Lx, Ly] in µm: the sine box of the paper or one period of the periodic field.
+    ``modes``
+        [Mx, My], the mode cut-off. Sine box: amplitudes V_mn for m = 1..Mx,
+        n = 1..My (Mx·My "Fourier modes", the paper's count), k = π(m/Lx, n/Ly).
+        Periodic box: k = 2π(m/Lx, n/Ly) with |m| <= Mx, |n| <= My
+        ((2Mx+1)(2My+1) complex modes, half of them independent).
+    ``seed``
+        Integer seed; realisation r is drawn from SeedSequence([seed, r]).
+    ``boundary``
+        ``sine`` (paper; V = 0 on the box edges, the filament line y = origin_y is the
+        edge y = 0 of Eq. force-variance) or ``periodic`` (stationary).
+    ``origin``
+        [x0, y0], the lower-left corner of the box in scene coordinates.
+    ``evaluation``
+        Default method of :meth:`RandomField.evaluate`, one of :data:`EVALUATIONS`.
+    ``grid``
+        [Nx, Ny] grid intervals per box side for the gridded methods; ``None``
+        chooses :data:`DEFAULT_POINTS_PER_WAVELENGTH` points per shortest wavelength.
+    """
+
+    kind: str
+    amplitude: float
+    correlation_length: float
+    box: tuple[float, float]
+    modes: tuple[int, int]
+    seed: int = 0
+    boundary: str = "sine"
+    origin: tuple[float, float] = (0.0, 0.0)
+    evaluation: str = DEFAULT_EVALUATION
+    grid: tuple[int, int] | None = None
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "kind", _choice("kind", self.kind, KINDS))
+        set_(self, "boundary", _choice("boundary", self.boundary, BOUNDARIES))
+        set_(self, "evaluation", _choice("evaluation", self.evaluation, EVALUATIONS))
+        amplitude = _real("amplitude", self.amplitude)
+        if amplitude < 0:
+            raise _fail("amplitude", f"V0 must be >= 0 (got {amplitude})")
+        set_(self, "amplitude", amplitude)
+        xi = _real("correlation_length", self.correlation_length)
+        if xi <= 0:
+            raise _fail("correlation_length", f"xi must be > 0 (got {xi})")
+        set_(self, "correlation_length", xi)
+        box = _pair("box", self.box, _real)
+        if min(box) <= 0:
+            raise _fail("box", f"Lx and Ly must be > 0 (got {list(box)})")
+        set_(self, "box", box)
+        modes = _pair("modes", self.modes, _integer)
+        if min(modes) < 1:
+            raise _fail("modes", f"Mx and My must be >= 1 (got {list(modes)})")
+        set_(self, "modes", modes)
+        set_(self, "seed", _integer("seed", self.seed))
+        if self.seed < 0:
+            raise _fail("seed", f"must be >= 0 (got {self.seed})")
+        set_(self, "origin", _pair("origin", self.origin, _real))
+        if self.grid is not None:
+            grid = _pair("grid", self.grid, _integer)
+            needed = self.minimum_grid()
+            if grid[0] < needed[0] or grid[1] < needed[1]:
+                raise _fail(
+                    "modes",
+                    f"cut-off {list(modes)} does not fit the grid {list(grid)}: "
+                    f"the {self.boundary} box needs grid >= {list(needed)}",
+                )
+            set_(self, "grid", grid)
+
+    @classmethod
+    def from_mapping(cls, table: Mapping[str, Any]) -> PotentialParameters:
+        """Build from a scene's ``[potential]`` table; unknown keys raise SceneError."""
+        allowed = [f.name for f in dataclasses.fields(cls)]
+        for key in table:
+            if key not in allowed:
+                raise _fail(str(key), f"unknown key; allowed: {', '.join(allowed)}")
+        required = [
+            f.name
+            for f in dataclasses.fields(cls)
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        ]
+        for key in required:
+            if key not in table:
+                raise _fail(key, "missing (required)")
+        return cls(**dict(table))
+
+    def minimum_grid(self) -> tuple[int, int]:
+        """Smallest [Nx, Ny] (intervals per box side) that holds the mode cut-off.
+
+        Sine box: the period is 2L and 2N grid points hold |m| < N, so N >= M + 1.
+        Periodic box: N points hold |m| <= M if N >= 2M + 1.
+        """
+        mx, my = self.modes
+        if self.boundary == "sine":
+            return (mx + 1, my + 1)
+        return (2 * mx + 1, 2 * my + 1)
+
+    def grid_intervals(self) -> tuple[int, int]:
+        """The grid [Nx, Ny] the gridded methods use (explicit ``grid`` or the default)."""
+        if self.grid is not None:
+            return self.grid
+        per_wavelength = DEFAULT_POINTS_PER_WAVELENGTH
+        mx, my = self.modes
+        if self.boundary == "sine":  # shortest wavelength 2L/M
+            return (max(per_wavelength * mx // 2, mx + 1), max(per_wavelength * my // 2, my + 1))
+        return (per_wavelength * mx, per_wavelength * my)  # shortest wavelength L/M
+
+    def check_covers(self, xmin: float, xmax: float, ymin: float, ymax: float) -> None:
+        """Raise SceneError("potential.box") unless the box holds [xmin, xmax] × [ymin, ymax].
+
+        Pass the filaments' reference extent. Boundaries count as inside (the paper's
+        filament lies on the sine box edge y = 0). The field itself is defined
+        everywhere (odd/periodic continuation), so deflections may leave the box.
+        """
+        x0, y0 = self.origin
+        lx, ly = self.box
+        tol = 1e-12 * max(lx, ly, abs(x0), abs(y0))
+        if xmin < x0 - tol or xmax > x0 + lx + tol or ymin < y0 - tol or ymax > y0 + ly + tol:
+            raise _fail(
+                "box",
+                f"[{x0}, {x0 + lx}] x [{y0}, {y0 + ly}] does not cover the filaments' "
+                f"extent [{xmin}, {xmax}] x [{ymin}, {ymax}]",
+            )
