@@ -1,0 +1,88 @@
+"""Bad input to the potential parameters: clear SceneErrors naming the field (issue 4)."""
+
+import math
+
+import pytest
+
+from fenics_filament.errors import SceneError
+from fenics_filament.potentials import PotentialParameters
+
+GOOD = {
+    "kind": "force_controlled",
+    "amplitude": 1 / 256**2,
+    "correlation_length": 1.0,
+    "box": [5.0, 20.0],
+    "modes": [32, 128],
+    "seed": 7,
+}
+
+
+def make(**changes):
+    table = dict(GOOD)
+    table.update(changes)
+    return PotentialParameters(**table)
+
+
+def test_good_table_builds_and_normalises_types():
+    params = make()
+    assert params.box == (5.0, 20.0) and params.modes == (32, 128)
+    assert params.boundary == "sine" and params.origin == (0.0, 0.0)
+    assert PotentialParameters.from_mapping(GOOD) == params
+
+
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        ({"amplitude": -1.0}, "potential.amplitude"),
+        ({"amplitude": math.nan}, "potential.amplitude"),
+        ({"amplitude": "0.1"}, "potential.amplitude"),
+        ({"correlation_length": 0.0}, "potential.correlation_length"),
+        ({"correlation_length": -2.0}, "potential.correlation_length"),
+        ({"correlation_length": math.inf}, "potential.correlation_length"),
+        ({"correlation_length": True}, "potential.correlation_length"),
+        ({"kind": "gaussian"}, "potential.kind"),
+        ({"boundary": "dirichlet"}, "potential.boundary"),
+        ({"evaluation": "magic"}, "potential.evaluation"),
+        ({"box": [5.0]}, "potential.box"),
+        ({"box": [5.0, -1.0]}, "potential.box"),
+        ({"box": "5x20"}, "potential.box"),
+        ({"modes": [0, 10]}, "potential.modes"),
+        ({"modes": [10.5, 10]}, "potential.modes"),
+        ({"seed": -1}, "potential.seed"),
+        ({"seed": 1.5}, "potential.seed"),
+        ({"origin": [0.0, "a"]}, "potential.origin"),
+        ({"grid": [32, 256]}, "potential.modes"),  # sine box needs grid > modes
+        ({"grid": [64, 256], "boundary": "periodic"}, "potential.modes"),  # needs 2M + 1
+    ],
+)
+def test_bad_values_name_the_field(changes, field):
+    with pytest.raises(SceneError) as error:
+        make(**changes)
+    assert error.value.field == field
+    assert str(error.value).startswith(field + ": ")
+
+
+def test_grid_that_holds_the_cutoff_is_accepted():
+    assert make(grid=[33, 129]).grid == (33, 129)
+    assert make(grid=[65, 257], boundary="periodic").grid == (65, 257)
+
+
+def test_unknown_and_missing_keys_from_mapping():
+    with pytest.raises(SceneError, match=r"^potential\.amplitud: unknown key; allowed: kind"):
+        PotentialParameters.from_mapping({**GOOD, "amplitud": 1.0})
+    table = dict(GOOD)
+    del table["modes"]
+    with pytest.raises(SceneError, match=r"^potential\.modes: missing"):
+        PotentialParameters.from_mapping(table)
+    with pytest.raises(TypeError):
+        PotentialParameters(**{**GOOD, "amplitud": 1.0})
+
+
+def test_box_smaller_than_filament():
+    params = make(origin=[0.0, -10.0])
+    params.check_covers(0.0, 5.0, 0.0, 0.0)  # the full length, on the box's bulk line
+    with pytest.raises(SceneError, match=r"^potential\.box: "):
+        params.check_covers(0.0, 5.5, 0.0, 0.0)
+    with pytest.raises(SceneError, match=r"^potential\.box: "):
+        params.check_covers(0.0, 5.0, -11.0, 0.0)
+    make().check_covers(0.0, 5.0, 0.0, 0.0)  # the paper's filament on the edge y = 0
