@@ -1,0 +1,127 @@
+"""Thermal reference: equipartition for the continuum filament and for a discrete FE chain.
+
+Continuum (SPEC "Analytic results"): each pinned sine mode has
+``<u_n^2> = 2T / (L0 (kappa z_n^4 + tau z_n^2))`` (first term of Eq. u-n-thermal)
+and ``Delta L_T = sum_n T / (2 (kappa z_n^2 + tau))``, summed in closed form by
+``sum_{n>=1} 1/(n^2 + a^2) = (pi a coth(pi a) - 1)/(2 a^2)``.
+
+Discrete chain: a linearised FE model with free-dof stiffness ``K`` (SPD),
+drag ``C`` (SPD) and an observable quadratic form ``Delta L ~ (1/2) y^T G y``.
+Its exact Gibbs mean is ``(1/2) T tr(G K^-1)``; implicit Euler with time step
+``dt`` and thermal impulse covariance ``2 T dt C`` samples instead the
+stationary covariance of ``y_{k+1} = A y_k + (C + dt K)^-1 xi_k``,
+``A = (C + dt K)^-1 C``, which in the C-orthonormal modes ``K phi = lambda C phi``
+is ``T / (lambda (1 + lambda dt / 2))`` per mode.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import linalg
+
+from .sums import mode_wavenumber
+
+__all__ = [
+    "thermal_mode_variance",
+    "thermal_excess_length",
+    "thermal_excess_length_long",
+    "chain_gibbs_covariance",
+    "chain_gibbs_mean_quadratic",
+    "implicit_euler_mode_variances",
+    "implicit_euler_stationary_covariance",
+    "implicit_euler_lyapunov_covariance",
+    "implicit_euler_mean_quadratic",
+]
+
+
+def thermal_mode_variance(n, L0, kappa, tau, kT):
+    """Equipartition ``<u_n^2> = 2T / (L0 (kappa z_n^4 + tau z_n^2))`` (Eq. u-n-thermal, first
+    term), µm²."""
+    z = mode_wavenumber(n, L0)
+    return 2.0 * kT / (L0 * (kappa * z**4 + tau * z**2))
+
+
+def thermal_excess_length(L0, kappa, tau, kT, n_max=None):
+    """``Delta L_T = sum_n T / (2 (kappa z_n^2 + tau))`` for a free pinned filament, µm.
+
+    ``n_max=None``: exact infinite sum,
+    ``T (a L0 coth(a L0) - 1) / (4 tau)`` with ``a = sqrt(tau/kappa)``, which is
+    ``T L0^2 / (12 kappa)`` at ``tau = 0``; needs ``kappa > 0`` (the string,
+    ``kappa = 0``, diverges).  ``n_max``: finite sum over ``n = 1..n_max``.
+    """
+    if n_max is not None:
+        z = mode_wavenumber(np.arange(1, n_max + 1), L0)
+        return float(np.sum(kT / (2 * (kappa * z**2 + tau))))
+    if kappa <= 0:
+        raise ValueError("kappa: the infinite thermal sum needs kappa > 0 (string diverges)")
+    if tau == 0:
+        return kT * L0**2 / (12 * kappa)
+    x = np.sqrt(tau / kappa) * L0
+    if x < 1e-3:
+        xc = x**2 / 3 - x**4 / 45 + 2 * x**6 / 945
+    else:
+        xc = x / np.tanh(x) - 1.0
+    return float(kT * xc / (4 * tau))
+
+
+def thermal_excess_length_long(L0, kappa, tau, kT):
+    """Long filament ``Delta L_T = T L0 / (4 sqrt(kappa tau))`` (Eq. arclength-k=0, leading term).
+
+    The paper's subleading ``-T/(2 tau)`` (``-1/2m``) comes from periodic
+    paths; pinned ends give ``-T/(4 tau)`` (see :func:`thermal_excess_length`).
+    """
+    return kT * L0 / (4 * np.sqrt(kappa * tau))
+
+
+def chain_gibbs_covariance(K, kT):
+    """Exact Gibbs covariance ``T K^-1`` of a linear chain with SPD stiffness ``K``."""
+    return kT * linalg.cho_solve(linalg.cho_factor(K), np.eye(K.shape[0]))
+
+
+def chain_gibbs_mean_quadratic(K, G, kT):
+    """Exact Gaussian mean of ``(1/2) y^T G y``: ``(1/2) T tr(G K^-1)``."""
+    X = linalg.cho_solve(linalg.cho_factor(K), np.asarray(G, dtype=float))
+    return 0.5 * kT * float(np.trace(X))
+
+
+def implicit_euler_mode_variances(K, C, kT, dt):
+    """C-orthonormal modes of ``K phi = lambda C phi`` and their implicit-Euler variances.
+
+    Returns ``(lambda, Phi, v)`` with ``Phi^T C Phi = I`` and
+    ``v_i = T / (lambda_i (1 + lambda_i dt / 2))``; ``dt -> 0`` gives ``T/lambda_i``.
+    """
+    lam, Phi = linalg.eigh(K, C)
+    v = kT / (lam * (1.0 + 0.5 * lam * dt))
+    return lam, Phi, v
+
+
+def implicit_euler_stationary_covariance(K, C, kT, dt):
+    """Stationary covariance of implicit Euler ``(C + dt K) y' = C y + xi``,
+    ``<xi xi^T> = 2 T dt C``.
+
+    Solves ``S = A S A^T + 2 T dt (C + dt K)^-1 C (C + dt K)^-T``,
+    ``A = (C + dt K)^-1 C``, through the generalized eigenproblem:
+    ``S = Phi diag(T / (lambda (1 + lambda dt/2))) Phi^T``.
+    """
+    _, Phi, v = implicit_euler_mode_variances(K, C, kT, dt)
+    return (Phi * v) @ Phi.T
+
+
+def implicit_euler_lyapunov_covariance(K, C, kT, dt):
+    """The same covariance by a direct discrete Lyapunov solve (small systems; reference/check)."""
+    M = C + dt * K
+    A = linalg.solve(M, C)
+    B = linalg.solve(M, np.eye(K.shape[0]))
+    Q = 2 * kT * dt * B @ C @ B.T
+    return linalg.solve_discrete_lyapunov(A, Q)
+
+
+def implicit_euler_mean_quadratic(K, C, G, kT, dt):
+    """Stationary implicit-Euler mean of ``(1/2) y^T G y``: ``(1/2) tr(G S)``.
+
+    ``= (1/2) sum_i (phi_i^T G phi_i) T / (lambda_i (1 + lambda_i dt/2))``; the
+    ``dt -> 0`` limit is :func:`chain_gibbs_mean_quadratic`.
+    """
+    _, Phi, v = implicit_euler_mode_variances(K, C, kT, dt)
+    Gm = np.einsum("ij,ik,kj->j", Phi, np.asarray(G, dtype=float), Phi)
+    return 0.5 * float(np.sum(Gm * v))
