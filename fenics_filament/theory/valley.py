@@ -151,7 +151,9 @@ def excess_length_flexible(L0, tau, V0, xi, kT, include_zero_mode=False):
     if W < 1e-3:
         dX = 2 * W / 3 - 4 * W**3 / 45  # d/dW (W coth W)
     else:
-        dX = 1.0 / np.tanh(W) - W / np.sinh(W) ** 2
+        # W / sinh^2 W = 4 W e^{-2W} / (1 - e^{-2W})^2, overflow-free
+        e = np.exp(-2.0 * W)
+        dX = 1.0 / np.tanh(W) - 4.0 * W * e / (1.0 - e) ** 2
     dis = xi / 4 * X - xi / 8 * W * dX
     th = -kT / (4 * tau) * X
     out = dis + th
