@@ -127,6 +127,20 @@ class RandomField:
             raise ValueError(f"unknown evaluation {method!r}; one of {EVALUATIONS}")
         return method
 
+    @functools.cached_property
+    def _coefficients(self) -> np.ndarray:
+        """A private writeable copy of the amplitudes for the GEMMs.
+
+        numpy's matmul leaves BLAS for read-only complex operands (≈ 30x slower).
+        """
+        return np.array(self.amplitudes)
+
+    @functools.cached_property
+    def _real_coefficients(self) -> np.ndarray:
+        """[[a, -b], [b, a]] of c = a - i b, so [Re E | Im E] @ it = [Re | Im] of E @ c."""
+        a, b = self.amplitudes.real, -self.amplitudes.imag
+        return np.block([[a, -b], [b, a]])
+
     @property
     def _is_sine(self) -> bool:
         return self.params.boundary == "sine"
@@ -158,7 +172,7 @@ class RandomField:
         x0, y0 = self.params.origin
         kx, ky = self._wavenumbers
         n = points.shape[0]
-        a = self.amplitudes
+        a = self._coefficients
         if self._is_sine:
             sx, cxk = self._factors(points[:, 0] - x0, axis=0)
             sy, cyk = self._factors(points[:, 1] - y0, axis=1)
@@ -179,28 +193,34 @@ class RandomField:
             hess[:, 0, 1] = hess[:, 1, 0] = hxy
             hess[:, 1, 1] = -np.einsum("ij,ij->i", p0, sy * ky**2)
             return v, grad, hess
+        # periodic: real arithmetic only (complex GEMMs thrash OpenBLAS threads):
+        # Re/Im of (E_x (i k_x)^p) @ c as one real GEMM [Re E | Im E] @ [[a, -b], [b, a]]
         ex, _ = self._factors(points[:, 0] - x0, axis=0)
         ey, _ = self._factors(points[:, 1] - y0, axis=1)
-        ikx, iky = 1j * kx, 1j * ky
-        blocks = [ex, ex * ikx, ex * ikx**2][: order + 1]
-        p = np.vstack(blocks) @ a
+        cx, sx, cy, sy = ex.real, ex.imag, ey.real, ey.imag
+        blocks = [np.hstack([cx, sx]), np.hstack([-sx * kx, cx * kx])]
+        blocks = (blocks + [np.hstack([-cx * kx**2, -sx * kx**2])])[: order + 1]
+        p = np.vstack(blocks) @ self._real_coefficients
+        my = cy.shape[1]
+
+        def rowsum(q, wre, wim):  # Re(q · w) summed over n, q = [Re | Im]
+            return np.einsum("ij,ij->i", q[:, :my], wre) - np.einsum("ij,ij->i", q[:, my:], wim)
+
         p0 = p[:n]
-        v = np.einsum("ij,ij->i", p0, ey).real
+        v = rowsum(p0, cy, sy)
         if order == 0:
             return (v,)
         p1 = p[n : 2 * n]
-        eyk = ey * iky
-        grad = np.stack(
-            [np.einsum("ij,ij->i", p1, ey).real, np.einsum("ij,ij->i", p0, eyk).real], -1
-        )
+        cyk, syk = -sy * ky, cy * ky  # i k_y E_y
+        grad = np.stack([rowsum(p1, cy, sy), rowsum(p0, cyk, syk)], -1)
         if order == 1:
             return v, grad
         p2 = p[2 * n :]
-        hxy = np.einsum("ij,ij->i", p1, eyk).real
+        hxy = rowsum(p1, cyk, syk)
         hess = np.empty((n, 2, 2))
-        hess[:, 0, 0] = np.einsum("ij,ij->i", p2, ey).real
+        hess[:, 0, 0] = rowsum(p2, cy, sy)
         hess[:, 0, 1] = hess[:, 1, 0] = hxy
-        hess[:, 1, 1] = np.einsum("ij,ij->i", p0, ey * iky**2).real
+        hess[:, 1, 1] = rowsum(p0, -cy * ky**2, -sy * ky**2)
         return v, grad, hess
 
     # ---- gridded methods over one full period of the (continued) field
