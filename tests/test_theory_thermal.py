@@ -1,0 +1,135 @@
+"""Thermal reference: continuum equipartition and the discrete FE chain."""
+
+import numpy as np
+import pytest
+from scipy import linalg
+
+from fenics_filament.theory import (
+    chain_gibbs_covariance,
+    chain_gibbs_mean_quadratic,
+    implicit_euler_lyapunov_covariance,
+    implicit_euler_mean_quadratic,
+    implicit_euler_stationary_covariance,
+    mode_wavenumber,
+    thermal_excess_length,
+    thermal_excess_length_long,
+    thermal_mode_variance,
+)
+from fenics_filament.units import thermal_energy
+
+KT = thermal_energy(293.0)
+
+
+@pytest.mark.parametrize("kappa,tau", [(0.0559, 0.0), (0.0559, 1e-6), (0.0559, 0.01), (1.0, 50.0)])
+def test_closed_form_vs_sum(kappa, tau):
+    L = 5.0
+    exact = thermal_excess_length(L, kappa, tau, KT)
+    brute = thermal_excess_length(L, kappa, tau, KT, n_max=400_000)
+    n = 400_000
+    tail = KT * L**2 / (2 * kappa * np.pi**2 * n)  # sum_{m>n} 1/m^2 < 1/n
+    assert brute <= exact <= brute + tail
+
+
+def test_thermal_limits():
+    kappa, tau = 0.0559, 1.0
+    # long filament
+    for L, tol in [(100.0, 0.02), (10_000.0, 2e-4)]:
+        r = thermal_excess_length(L, kappa, tau, KT) / thermal_excess_length_long(L, kappa, tau, KT)
+        assert abs(r - 1) < tol
+    # tau -> 0 is the T L^2 /(12 kappa) result
+    assert thermal_excess_length(5.0, kappa, 1e-12, KT) == pytest.approx(
+        KT * 25 / (12 * kappa), rel=1e-9
+    )
+    with pytest.raises(ValueError):
+        thermal_excess_length(5.0, 0.0, 1.0, KT)
+
+
+def test_mode_variance_sums_to_length():
+    L, kappa, tau = 5.0, 0.0559, 0.3
+    n = np.arange(1, 50001)
+    z = mode_wavenumber(n, L)
+    s = np.sum(0.25 * L * z**2 * thermal_mode_variance(n, L, kappa, tau, KT))
+    assert s == pytest.approx(thermal_excess_length(L, kappa, tau, KT, n_max=50000), rel=1e-12)
+
+
+def random_spd(rng, n, cond=50.0):
+    q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    return (q * np.geomspace(1, cond, n)) @ q.T
+
+
+def test_implicit_euler_covariance_vs_lyapunov():
+    rng = np.random.default_rng(7)
+    n = 6
+    K = random_spd(rng, n, 200.0)
+    C = random_spd(rng, n, 5.0)
+    for dt in (1e-3, 0.1, 3.0):
+        S = implicit_euler_stationary_covariance(K, C, KT, dt)
+        S_ref = implicit_euler_lyapunov_covariance(K, C, KT, dt)
+        assert np.allclose(S, S_ref, rtol=1e-9, atol=1e-12 * np.abs(S_ref).max())
+        # fixed point of the recursion as stated
+        M = C + dt * K
+        A = linalg.solve(M, C)
+        B = linalg.inv(M)
+        assert np.allclose(S, A @ S @ A.T + 2 * KT * dt * B @ C @ B.T, atol=1e-12 * np.abs(S).max())
+    # dt -> 0 gives the Gibbs covariance, and large dt under-samples
+    S0 = implicit_euler_stationary_covariance(K, C, KT, 1e-9)
+    assert np.allclose(S0, chain_gibbs_covariance(K, KT), rtol=1e-6)
+    G = random_spd(rng, n)
+    assert implicit_euler_mean_quadratic(K, C, G, KT, 1.0) < chain_gibbs_mean_quadratic(K, G, KT)
+    S1 = implicit_euler_stationary_covariance(K, C, KT, 1.0)
+    assert implicit_euler_mean_quadratic(K, C, G, KT, 1.0) == pytest.approx(
+        0.5 * np.trace(G @ S1), rel=1e-10
+    )
+
+
+def hermite_beam(L, n_el, kappa, tau):
+    """Cubic Hermite Euler-Bernoulli beam, pinned ends: stiffness K, geometric G (free dofs)."""
+    h = L / n_el
+    kb = (
+        kappa
+        / h**3
+        * np.array(
+            [
+                [12, 6 * h, -12, 6 * h],
+                [6 * h, 4 * h**2, -6 * h, 2 * h**2],
+                [-12, -6 * h, 12, -6 * h],
+                [6 * h, 2 * h**2, -6 * h, 4 * h**2],
+            ]
+        )
+    )
+    kg = (
+        1
+        / (30 * h)
+        * np.array(
+            [
+                [36, 3 * h, -36, 3 * h],
+                [3 * h, 4 * h**2, -3 * h, -(h**2)],
+                [-36, -3 * h, 36, -3 * h],
+                [3 * h, -(h**2), -3 * h, 4 * h**2],
+            ]
+        )
+    )
+    N = 2 * (n_el + 1)
+    Kb = np.zeros((N, N))
+    Kg = np.zeros((N, N))
+    for e in range(n_el):
+        idx = slice(2 * e, 2 * e + 4)
+        Kb[idx, idx] += kb
+        Kg[idx, idx] += kg
+    free = [i for i in range(N) if i not in (0, N - 2)]  # w(0) = w(L) = 0, rotations free
+    Kb, Kg = Kb[np.ix_(free, free)], Kg[np.ix_(free, free)]
+    return Kb + tau * Kg, Kg
+
+
+def test_fe_chain_converges_to_continuum():
+    """(1/2) T tr(G K^-1) of a Hermite beam -> sum_n T / (2 (kappa z^2 + tau)), like 1/N."""
+    L, kappa, tau = 5.0, 0.0559, 0.05
+    cont = thermal_excess_length(L, kappa, tau, KT)
+    errs = []
+    for n_el in (4, 8, 16, 32):
+        K, G = hermite_beam(L, n_el, kappa, tau)
+        errs.append(abs(chain_gibbs_mean_quadratic(K, G, KT) / cont - 1))
+    # a chain of N elements misses the modes n >~ N, each worth ~1/n^2: error ~ 1/N
+    assert errs[-1] < 0.03
+    ratios = np.array(errs[1:]) / np.array(errs[:-1])
+    assert np.allclose(ratios, 0.5, atol=0.03)
