@@ -24,6 +24,7 @@ Evaluation methods (compared in docs/benchmarks.md):
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -51,9 +52,19 @@ def _as_points(points) -> np.ndarray:
 
 
 def _phase_powers(theta: np.ndarray, count: int) -> np.ndarray:
-    """exp(i m θ) for m = 1..count, shape (N, count), by a cumulative product."""
-    base = np.exp(1j * theta)
-    return np.cumprod(np.broadcast_to(base[:, None], (theta.size, count)), axis=1)
+    """exp(i m θ) for m = 1..count, shape (N, count), by doubling products.
+
+    Block [m0+1, 2 m0] = block [1, m0] · exp(i m0 θ): log2(count) vectorised steps,
+    rounding error ≈ (1 + log2 count) ε.
+    """
+    out = np.empty((theta.size, count), dtype=complex)
+    out[:, 0] = np.exp(1j * theta)
+    filled = 1
+    while filled < count:
+        take = min(filled, count - filled)
+        np.multiply(out[:, :take], out[:, filled - 1 : filled], out=out[:, filled : filled + take])
+        filled += take
+    return out
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
@@ -135,6 +146,22 @@ class RandomField:
         """
         return np.array(self.amplitudes)
 
+    @property
+    def _swap_axes(self) -> bool:
+        """Sum the GEMM over the longer mode axis: the elementwise work is N × (shorter)."""
+        return self.params.modes[1] > self.params.modes[0]
+
+    @functools.cached_property
+    def _transposed(self) -> RandomField:
+        """The same field with x and y exchanged (sine box), for :meth:`_direct`."""
+        p = self.params
+        swapped = dataclasses.replace(
+            p, box=p.box[::-1], modes=p.modes[::-1], origin=p.origin[::-1], grid=None
+        )
+        return RandomField(
+            params=swapped, amplitudes=self.amplitudes.T, realisation=self.realisation
+        )
+
     @functools.cached_property
     def _real_coefficients(self) -> np.ndarray:
         """[[a, -b], [b, a]] of c = a - i b, so [Re E | Im E] @ it = [Re | Im] of E @ c."""
@@ -173,11 +200,22 @@ class RandomField:
         kx, ky = self._wavenumbers
         n = points.shape[0]
         a = self._coefficients
+        if self._is_sine and self._swap_axes:
+            v, *rest = self._transposed._direct(points[:, ::-1], order)
+            rest = [r[:, ::-1] if r.ndim == 2 else r[:, ::-1, ::-1] for r in rest]
+            return (v, *rest)
         if self._is_sine:
-            sx, cxk = self._factors(points[:, 0] - x0, axis=0)
-            sy, cyk = self._factors(points[:, 1] - y0, axis=1)
-            blocks = [sx, cxk, -sx * kx**2][: order + 1]
-            p = np.vstack(blocks) @ a  # (order+1)·N × My
+            ex = _phase_powers(np.pi / self.params.box[0] * (points[:, 0] - x0), kx.size)
+            ey = _phase_powers(np.pi / self.params.box[1] * (points[:, 1] - y0), ky.size)
+            b = np.empty(((order + 1) * n, kx.size))  # [sin, k cos, -k² sin](k_x x)
+            np.copyto(b[:n], ex.imag)
+            if order >= 1:
+                np.multiply(ex.real, kx, out=b[n : 2 * n])
+            if order >= 2:
+                np.multiply(b[:n], -(kx**2), out=b[2 * n :])
+            p = b @ a  # (order+1)·N × My
+            sy = np.ascontiguousarray(ey.imag)
+            cyk = ey.real * ky
             p0 = p[:n]
             v = np.einsum("ij,ij->i", p0, sy)
             if order == 0:
