@@ -1,4 +1,4 @@
-"""Strong tension (sec. IV A): spectrum, linear response, mode energies, excess length and limits."""
+"""Strong tension (sec. IV A): spectrum, linear response, mode energies, excess length, limits."""
 
 import numpy as np
 import pytest
@@ -61,7 +61,8 @@ def test_exact_sums_at_paper_parameters_bracketed():
     exact_a = excess_length_strong_tension(LP, EI, tau, V0P, XIP)
     lim_a = excess_length_large_tension(LP, tau, V0P, XIP)
     z1 = np.pi / LP
-    # each term / limit term = tau^2/(kappa z^2 + tau)^2 / (xi (sqrt(z^2 + xi^-2) + z)) <= that at n=1
+    # term / limit term = tau^2/(kappa z^2 + tau)^2 / (xi (sqrt(z^2 + xi^-2) + z)),
+    # which is largest at n = 1
     upper = lim_a * (tau / (EI * z1**2 + tau)) ** 2 / (XIP * (np.sqrt(z1**2 + XIP**-2) + z1))
     first = V0P**2 / (2 * (EI * z1**2 + tau) ** 2 * z1**2 * XIP**2 * (np.sqrt(z1**2 + 1) + z1))
     assert first < exact_a < upper

@@ -75,7 +75,9 @@ def test_valley_path_variance_forms():
     L = 7.0
     z = mode_wavenumber(n, L)
     # Eq. disorder-average-variance-y-b as printed
-    assert np.allclose(valley_path_variance(n, L, XI), 1 / (L / (2 * XI) * z**2 + L * XI / 2 * z**4))
+    assert np.allclose(
+        valley_path_variance(n, L, XI), 1 / (L / (2 * XI) * z**2 + L * XI / 2 * z**4)
+    )
     assert np.allclose(valley_path_variance(n, L, XI, "energy"), 2 * XI / (L * z**2))
     with pytest.raises(ValueError):
         valley_path_variance(n, L, XI, "nope")
@@ -104,12 +106,15 @@ def test_flexible_length_is_tau_derivative(L, tau):
 def test_flexible_long_limits():
     tau = 1.0
     assert_limit_approached(
-        lambda L: excess_length_flexible(L, tau, V0, XI, KT)
-        / excess_length_flexible_long(L, tau, V0, XI, KT)
+        lambda L: (
+            excess_length_flexible(L, tau, V0, XI, KT)
+            / excess_length_flexible_long(L, tau, V0, XI, KT)
+        )
     )
     assert_limit_approached(
-        lambda L: flexible_free_energy(L, tau, V0, XI, KT)
-        / flexible_free_energy_long(L, tau, V0, XI, KT)
+        lambda L: (
+            flexible_free_energy(L, tau, V0, XI, KT) / flexible_free_energy_long(L, tau, V0, XI, KT)
+        )
     )
     # short filament: the limit is far off
     L = 0.5
@@ -129,7 +134,7 @@ def test_semiflexible_kappa_to_zero_is_flexible():
 
 @pytest.mark.parametrize("kappa,tau", [(0.0559, 1.0), (0.0559, 0.02), (1.0, 0.1)])
 def test_semiflexible_free_energy_long_limit(kappa, tau):
-    """Eq. semiflexible-filament-free-energy vs the exact sum (Eq. free-energy-stiff-postaveraged)."""
+    """Eq. semiflexible-filament-free-energy vs the exact sum (free-energy-stiff-postaveraged)."""
     L = 4000.0
     ex = semiflexible_free_energy_shift(L, kappa, tau, V0, XI)
     lim = semiflexible_free_energy_shift_long(L, kappa, tau, V0, XI)
@@ -144,16 +149,18 @@ def test_semiflexible_free_energy_long_limit(kappa, tau):
 
 @pytest.mark.parametrize("kappa,tau", [(0.0559, 1.0), (0.5, 0.05), (2.0, 0.01)])
 def test_semiflexible_length_corrected_form(kappa, tau):
-    """tau-derivative of the long free energy gives (1+2phi)^{3/2}, not the printed (1+phi)^{3/2}."""
+    """d/dtau of the long free energy gives (1+2phi)^{3/2}, not the printed (1+phi)^{3/2}."""
     L = 1.0  # extensive forms: L cancels in the comparison
 
     def F(t):
-        return semiflexible_free_energy_shift_long(L, kappa, t, V0, XI) + mho_free_energy_shift_long(
-            L, kappa, t, V0, XI, KT
-        )
+        return semiflexible_free_energy_shift_long(
+            L, kappa, t, V0, XI
+        ) + mho_free_energy_shift_long(L, kappa, t, V0, XI, KT)
 
     num = dtau(F, tau)
-    assert excess_length_semiflexible_long(L, kappa, tau, V0, XI, KT) == pytest.approx(num, rel=1e-7)
+    assert excess_length_semiflexible_long(L, kappa, tau, V0, XI, KT) == pytest.approx(
+        num, rel=1e-7
+    )
     phi = phi_parameter(kappa, tau, V0, XI)
     printed = excess_length_semiflexible_long_as_printed(L, kappa, tau, V0, XI, KT)
     if phi > 0.1:
@@ -163,8 +170,10 @@ def test_semiflexible_length_corrected_form(kappa, tau):
 @pytest.mark.parametrize("kappa,tau", [(0.0559, 1.0), (0.0559, 0.05)])
 def test_semiflexible_exact_length_approaches_long_limit(kappa, tau):
     assert_limit_approached(
-        lambda L: excess_length_semiflexible(L, kappa, tau, V0, XI, KT)
-        / excess_length_semiflexible_long(L, kappa, tau, V0, XI, KT)
+        lambda L: (
+            excess_length_semiflexible(L, kappa, tau, V0, XI, KT)
+            / excess_length_semiflexible_long(L, kappa, tau, V0, XI, KT)
+        )
     )
 
 
@@ -178,13 +187,17 @@ def test_mho_closed_form_and_derivative(kappa, tau):
     assert excess_length_mho(L, kappa, tau, V0, XI, KT) == pytest.approx(num, rel=1e-6)
     # long limits
     assert_limit_approached(
-        lambda Lb: mho_free_energy_shift(Lb, kappa, tau, V0, XI, KT)
-        / mho_free_energy_shift_long(Lb, kappa, tau, V0, XI, KT),
+        lambda Lb: (
+            mho_free_energy_shift(Lb, kappa, tau, V0, XI, KT)
+            / mho_free_energy_shift_long(Lb, kappa, tau, V0, XI, KT)
+        ),
         lengths=(300.0, 3000.0, 30000.0),
     )
     assert_limit_approached(
-        lambda Lb: excess_length_mho(Lb, kappa, tau, V0, XI, KT)
-        / excess_length_mho_long(Lb, kappa, tau, V0, XI, KT),
+        lambda Lb: (
+            excess_length_mho(Lb, kappa, tau, V0, XI, KT)
+            / excess_length_mho_long(Lb, kappa, tau, V0, XI, KT)
+        ),
         lengths=(300.0, 3000.0, 30000.0),
     )
 
@@ -223,8 +236,10 @@ def test_force_valley_integral_closed_form(kappa, tau):
 def test_force_valley_sum_limits(kappa, tau):
     # long filament: sum -> integral
     assert_limit_approached(
-        lambda L: valley_free_energy_force_controlled(L, kappa, tau, V0, XI)
-        / valley_free_energy_force_controlled_long(L, kappa, tau, V0, XI)
+        lambda L: (
+            valley_free_energy_force_controlled(L, kappa, tau, V0, XI)
+            / valley_free_energy_force_controlled_long(L, kappa, tau, V0, XI)
+        )
     )
     # short filament: only the zeroth term survives
     Ls = 1e-3
@@ -244,8 +259,10 @@ def test_force_valley_length_fg_and_sum(kappa, tau):
     assert fg - excess_length_mho_long(L, kappa, tau, V0, XI, KT) == pytest.approx(num, rel=1e-6)
     # exact sum tends to the long form
     assert_limit_approached(
-        lambda Lb: excess_length_valley_force_controlled(Lb, kappa, tau, V0, XI, KT)
-        / excess_length_valley_force_controlled_long(Lb, kappa, tau, V0, XI, KT)
+        lambda Lb: (
+            excess_length_valley_force_controlled(Lb, kappa, tau, V0, XI, KT)
+            / excess_length_valley_force_controlled_long(Lb, kappa, tau, V0, XI, KT)
+        )
     )
 
 
