@@ -37,7 +37,7 @@ from fenics_filament.units import thermal_energy  # noqa: E402
 
 
 def energy_per_mode(q, E_tilde, b):
-    """``E^bend / T`` at ``q = xi z``: ``(b q^2 / (2 (1 + b q^2))) (1 + ratio)``, Eq. bending-answer."""
+    """``E^bend/T`` at ``q = xi z`` (Eq. bending-answer): ``b q^2 (1 + ratio)/(2 (1 + b q^2))``."""
     return b * q**2 / (2 * (1 + b * q**2)) * (1 + th.pinned_to_thermal_ratio(q, E_tilde, b))
 
 
