@@ -56,7 +56,8 @@ def filament_points(params, count, rng):
 
 def main():
     rng = np.random.default_rng(1)
-    print("| case | method | grid | setup ms | µs/call 400 | µs/call 2000 | err V | err ∇V | err ∇∇V |")
+    columns = ["case", "method", "grid", "setup ms", "µs/call 400", "µs/call 2000"]
+    print("| " + " | ".join([*columns, "err V", "err ∇V", "err ∇∇V"]) + " |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name, table in CASES.items():
         base = PotentialParameters(amplitude=1.0, seed=0, **table)
@@ -70,7 +71,9 @@ def main():
         exact = reference.evaluate(check, method="direct")
         scale = [np.abs(e).max() for e in exact]
         for method, grid in variants:
-            params = PotentialParameters(amplitude=1.0, seed=0, evaluation=method, grid=grid, **table)
+            params = PotentialParameters(
+                amplitude=1.0, seed=0, evaluation=method, grid=grid, **table
+            )
             field = sample_field(params)
             start = time.perf_counter()
             field.evaluate(check[:1])  # builds the grids of the gridded methods
@@ -82,11 +85,8 @@ def main():
             approx = field.evaluate(check)
             errors = [np.abs(a - e).max() / s for a, e, s in zip(approx, exact, scale, strict=True)]
             grid_text = "—" if grid is None else f"{grid[0]}x{grid[1]}"
-            print(
-                f"| {name} | {method} | {grid_text} | {setup:.1f} | {costs[0]:.0f} | {costs[1]:.0f} | "
-                + " | ".join(f"{e:.1e}" for e in errors)
-                + " |"
-            )
+            cells = [name, method, grid_text, f"{setup:.1f}", f"{costs[0]:.0f}", f"{costs[1]:.0f}"]
+            print("| " + " | ".join(cells + [f"{e:.1e}" for e in errors]) + " |")
 
 
 if __name__ == "__main__":
