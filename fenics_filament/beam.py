@@ -1,0 +1,244 @@
+"""The finite element filament system: mesh, spaces, supports and form pieces.
+
+A *system* is one or more straight filaments (the paper's "five filaments
+per system") on one interval mesh embedded in the plane, each filament its
+own connected component. The mesh lives on one MPI process
+(``MPI.COMM_SELF`` by default): ensembles are parallel over systems, not
+over the elements of a 400-element filament.
+
+Unknowns are P1 (u_x, u_y, θ) in one blocked space. The pieces of the
+weak form come from :mod:`fenics_filament.forms.reissner`; the solvers in
+:mod:`fenics_filament.static` (and the dynamics) put them together.
+"""
+
+from dataclasses import dataclass
+
+from mpi4py import MPI
+
+import basix.ufl
+import numpy as np
+import ufl
+from dolfinx import default_scalar_type, fem, mesh
+
+from fenics_filament.forms import reissner
+from fenics_filament.scene import Filament, Supports
+
+#: Facet (vertex) tags of the filament ends.
+LEFT, RIGHT = 1, 2
+
+#: One-point rule for the elastic energy (reduced integration, see forms/reissner.py).
+REDUCED = {"quadrature_degree": 0}
+#: Two-point nodal (trapezoidal) rule per element.
+NODAL = {"quadrature_degree": 1, "quadrature_rule": "GLL"}
+
+
+def filament_mesh(filament: Filament, comm=MPI.COMM_SELF) -> mesh.Mesh:
+    """Interval mesh in the plane with ``filament.count`` straight filaments.
+
+    Filament ``i`` runs from ``origin + (0, i·spacing)`` to
+    ``origin + (L0, i·spacing)``, divided into ``filament.elements``
+    equal elements.
+    """
+    n, count = filament.elements, filament.count
+    x0, y0 = filament.origin
+    s = np.linspace(0.0, filament.length, n + 1)
+    points = np.concatenate(
+        [
+            np.column_stack([x0 + s, np.full_like(s, y0 + i * filament.spacing)])
+            for i in range(count)
+        ]
+    )
+    cells = np.concatenate(
+        [np.column_stack([np.arange(n), np.arange(1, n + 1)]) + i * (n + 1) for i in range(count)]
+    ).astype(np.int64)
+    element = basix.ufl.element("Lagrange", "interval", 1, shape=(2,))
+    if comm.rank != 0:
+        points, cells = np.empty((0, 2)), np.empty((0, 2), dtype=np.int64)
+    return mesh.create_mesh(comm, cells, element, points)
+
+
+@dataclass(frozen=True)
+class EndDofs:
+    """Indices into the solution array of the (u_x, u_y, θ) dofs at one end."""
+
+    ux: int
+    uy: int
+    theta: int
+
+
+class FilamentSystem:
+    """Filaments, their P1 (u_x, u_y, θ) unknowns and the beam's form pieces.
+
+    Physical parameters are :class:`dolfinx.fem.Constant` objects so that the
+    compiled forms survive a change of EA, GA_s, EI or of the load factor.
+    """
+
+    def __init__(self, filament: Filament, supports: Supports, comm=MPI.COMM_SELF):
+        self.filament = filament
+        self.supports = supports
+        self.mesh = filament_mesh(filament, comm)
+        msh = self.mesh
+        tdim = msh.topology.dim
+        msh.topology.create_connectivity(tdim - 1, tdim)
+
+        self.W = fem.functionspace(msh, ("Lagrange", 1, (3,)))
+        self.w = fem.Function(self.W, name="state")  # (u_x, u_y, θ)
+
+        # Ends: exterior vertices at s = 0 (left) and s = L0 (right).
+        x0 = filament.origin[0]
+        left = mesh.locate_entities_boundary(msh, 0, lambda x: np.isclose(x[0], x0))
+        right = mesh.locate_entities_boundary(
+            msh, 0, lambda x: np.isclose(x[0], x0 + filament.length)
+        )
+        facets = np.concatenate([left, right]).astype(np.int32)
+        tags = np.concatenate([np.full(len(left), LEFT), np.full(len(right), RIGHT)])
+        order = np.argsort(facets)
+        self.end_tags = mesh.meshtags(msh, 0, facets[order], tags[order].astype(np.int32))
+        self.left_ends = self._sorted_by_filament(left)
+        self.right_ends = self._sorted_by_filament(right)
+
+        # Parameters.
+        def constant(value):
+            return fem.Constant(msh, default_scalar_type(value))
+
+        self.EA = constant(filament.axial_stiffness)
+        self.GAs = constant(filament.shear_stiffness)
+        self.EI = constant(filament.bending_stiffness)
+        self.load_factor = constant(1.0)
+        self.line_load = fem.Constant(msh, np.array(filament.line_load, dtype=default_scalar_type))
+        self.t0 = ufl.as_vector((1.0, 0.0))
+
+        # End loads (F_x, F_y, M) as cell-wise constants read on the end vertices;
+        # two functions, so that a one-element filament can carry both.
+        Q = fem.functionspace(msh, ("DG", 0, (3,)))
+        self.left_load = fem.Function(Q, name="left_load")
+        self.right_load = fem.Function(Q, name="right_load")
+        self._set_end_load(self.left_load, left, supports.left)
+        self._set_end_load(self.right_load, right, supports.right)
+
+        self.bcs = self._dirichlet_bcs(left, supports.left) + self._dirichlet_bcs(
+            right, supports.right
+        )
+
+        # Measures.
+        self.dx_reduced = ufl.Measure("dx", domain=msh, metadata=REDUCED)
+        self.dx_nodal = ufl.Measure("dx", domain=msh, metadata=NODAL)
+        self.ds = ufl.Measure("ds", domain=msh, subdomain_data=self.end_tags)
+
+        # Collapsed component spaces, for output and nodal maps.
+        self.V_u, self._u_map = self.W.sub(0).collapse()
+        self.V_theta, self._theta_map = self.W.sub(2).collapse()
+
+    # -- set-up helpers ------------------------------------------------------
+
+    def _sorted_by_filament(self, vertices) -> list[EndDofs]:
+        """End dofs per filament, ordered by the filament's y position."""
+        y = self.mesh.geometry.x[:, 1]
+        v_to_geom = _vertex_to_geometry(self.mesh)
+        ends = []
+        for v in sorted(vertices, key=lambda v: y[v_to_geom[v]]):
+            dofs = [
+                int(fem.locate_dofs_topological(self.W.sub(i), 0, np.array([v], dtype=np.int32))[0])
+                for i in range(3)
+            ]
+            ends.append(EndDofs(*dofs))
+        return ends
+
+    def _set_end_load(self, load: fem.Function, vertices, support) -> None:
+        msh = self.mesh
+        v_to_c = msh.topology.connectivity(0, 1)
+        values = np.array([*support.force, support.moment])
+        for v in vertices:
+            for c in v_to_c.links(v):
+                dofs = load.function_space.dofmap.cell_dofs(c)
+                bs = load.function_space.dofmap.bs
+                for d in dofs:
+                    load.x.array[d * bs : (d + 1) * bs] = values
+        load.x.scatter_forward()
+
+    def _dirichlet_bcs(self, vertices, support) -> list[fem.DirichletBC]:
+        bcs = []
+        vertices = np.asarray(vertices, dtype=np.int32)
+        for i, fixed in enumerate(support.constrained):
+            if fixed:
+                dofs = fem.locate_dofs_topological(self.W.sub(i), 0, vertices)
+                bcs.append(fem.dirichletbc(default_scalar_type(0.0), dofs, self.W.sub(i)))
+        return bcs
+
+    # -- form pieces ---------------------------------------------------------
+
+    def split(self, w=None):
+        """(u, θ) of a state function (default: the current state)."""
+        w = self.w if w is None else w
+        return ufl.as_vector((w[0], w[1])), w[2]
+
+    def test_functions(self):
+        """(v, η): virtual displacement and rotation."""
+        q = ufl.TestFunction(self.W)
+        return ufl.as_vector((q[0], q[1])), q[2]
+
+    def elastic_residual(self):
+        """Internal virtual work of the Reissner beam (reduced integration)."""
+        u, theta = self.split()
+        v, eta = self.test_functions()
+        return reissner.elastic_residual(
+            u, theta, v, eta, self.t0, self.EA, self.GAs, self.EI, self.dx_reduced
+        )
+
+    def external_work(self):
+        """Virtual work of the end loads and the line load, times the load factor.
+
+        Returns None when the scene applies no external load at all.
+        """
+        v, eta = self.test_functions()
+        terms = []
+        for support, load, tag in (
+            (self.supports.left, self.left_load, LEFT),
+            (self.supports.right, self.right_load, RIGHT),
+        ):
+            if any(support.force) or support.moment:
+                terms.append(reissner.end_load_work(load, v, eta, self.ds(tag)))
+        if any(self.filament.line_load):
+            terms.append(reissner.line_load_work(self.line_load, v, self.dx_nodal))
+        if not terms:
+            return None
+        return self.load_factor * sum(terms[1:], terms[0])
+
+    def stored_energy(self):
+        """Elastic energy functional (a UFL form of rank 0)."""
+        u, theta = self.split()
+        density = reissner.stored_energy_density(u, theta, self.t0, self.EA, self.GAs, self.EI)
+        return density * self.dx_reduced
+
+    # -- results -------------------------------------------------------------
+
+    def end_state(self, ends: list[EndDofs]) -> np.ndarray:
+        """(u_x, u_y, θ) at the given ends, one row per filament."""
+        a = self.w.x.array
+        return np.array([[a[e.ux], a[e.uy], a[e.theta]] for e in ends])
+
+    def excess_length(self) -> np.ndarray:
+        """ΔL = −u_x(L0) at each filament's right end (SPEC.md), minus u_x(0)."""
+        left, right = self.end_state(self.left_ends), self.end_state(self.right_ends)
+        return -(right[:, 0] - left[:, 0])
+
+    def output_functions(self):
+        """Displacement (vector P1) and rotation (P1) Functions for XDMF."""
+        u = fem.Function(self.V_u, name="displacement")
+        theta = fem.Function(self.V_theta, name="rotation")
+        u.x.array[:] = self.w.x.array[self._u_map]
+        theta.x.array[:] = self.w.x.array[self._theta_map]
+        return u, theta
+
+
+def _vertex_to_geometry(msh: mesh.Mesh) -> np.ndarray:
+    """Map from vertex index to row of ``msh.geometry.x`` (P1 geometry)."""
+    tdim = msh.topology.dim
+    msh.topology.create_connectivity(tdim, 0)
+    c_to_v = msh.topology.connectivity(tdim, 0)
+    dofmap = msh.geometry.dofmap
+    n_vertices = msh.topology.index_map(0).size_local + msh.topology.index_map(0).num_ghosts
+    out = np.empty(n_vertices, dtype=np.int64)
+    for c in range(dofmap.shape[0]):
+        out[c_to_v.links(c)] = dofmap[c]
+    return out

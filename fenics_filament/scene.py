@@ -1,0 +1,473 @@
+"""Scene files: what to simulate, as a validated, immutable value.
+
+A scene is a TOML file (format documented in README.md, "Scene files").
+:func:`load_scene` reads one, :func:`scene_from_mapping` validates a parsed
+table. Every problem (an unknown key, a wrong type, a non-physical value) is
+reported as a :class:`~fenics_filament.errors.SceneError` whose message
+starts with the dotted key, before anything is built or run.
+
+Defaults are the paper's filament (SPEC.md, "The filament").
+"""
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from fenics_filament.errors import SceneError
+
+SUPPORT_TYPES = ("clamped", "pinned", "roller", "free")
+
+#: Which of (u_x, u_y, θ) each support type fixes.
+SUPPORT_CONSTRAINTS = {
+    "clamped": (True, True, True),
+    "pinned": (True, True, False),
+    "roller": (False, True, False),
+    "free": (False, False, False),
+}
+
+
+# ---------------------------------------------------------------------------
+# Field checks
+# ---------------------------------------------------------------------------
+
+
+def _number(value: Any, key: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise SceneError(key, f"must be a number (got {value!r})")
+    value = float(value)
+    if not math.isfinite(value):
+        raise SceneError(key, f"must be finite (got {value!r})")
+    return value
+
+
+def _integer(value: Any, key: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise SceneError(key, f"must be an integer (got {value!r})")
+    return value
+
+
+def _positive(value: Any, key: str) -> float:
+    value = _number(value, key)
+    if value <= 0:
+        raise SceneError(key, f"must be > 0 (got {value!r})")
+    return value
+
+
+def _non_negative(value: Any, key: str) -> float:
+    value = _number(value, key)
+    if value < 0:
+        raise SceneError(key, f"must be >= 0 (got {value!r})")
+    return value
+
+
+def _positive_integer(value: Any, key: str) -> int:
+    value = _integer(value, key)
+    if value < 1:
+        raise SceneError(key, f"must be >= 1 (got {value!r})")
+    return value
+
+
+def _non_negative_integer(value: Any, key: str) -> int:
+    value = _integer(value, key)
+    if value < 0:
+        raise SceneError(key, f"must be >= 0 (got {value!r})")
+    return value
+
+
+def _vector2(value: Any, key: str) -> tuple[float, float]:
+    if not isinstance(value, list | tuple) or len(value) != 2:
+        raise SceneError(key, f"must be a list of two numbers [x, y] (got {value!r})")
+    return (_number(value[0], f"{key}[0]"), _number(value[1], f"{key}[1]"))
+
+
+def _boolean(value: Any, key: str) -> bool:
+    if not isinstance(value, bool):
+        raise SceneError(key, f"must be true or false (got {value!r})")
+    return value
+
+
+def _choice(value: Any, key: str, choices: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise SceneError(key, f"must be one of {', '.join(choices)} (got {value!r})")
+    return value
+
+
+def _table(value: Any, key: str) -> dict:
+    if not isinstance(value, dict):
+        raise SceneError(key, f"must be a table (got {value!r})")
+    return value
+
+
+def _reject_unknown(table: dict, allowed, prefix: str) -> None:
+    for key in table:
+        if key not in allowed:
+            raise SceneError(
+                f"{prefix}.{key}" if prefix else key,
+                f"unknown key; allowed: {', '.join(sorted(allowed))}",
+            )
+
+
+# ---------------------------------------------------------------------------
+# Sections
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Filament:
+    """The filament(s) of one system: geometry, cross-section, material."""
+
+    length: float = 20.0  # L0 [µm]
+    elements: int = 400  # linear elements per filament
+    youngs_modulus: float = 1.3e10  # E [pN/µm²]
+    poisson_ratio: float = 0.3  # ν
+    area: float = 1.9e-5  # A [µm²]
+    inertia: float = 4.3e-12  # I [µm⁴]
+    polar_inertia: float = 8.6e-12  # I_p [µm⁴] (kept for the record; planar beam)
+    shear_correction: float | None = None  # k_s; None: Cowper's circular value
+    count: int = 1  # filaments per system
+    spacing: float = 10.0  # distance between filaments along y [µm]
+    origin: tuple[float, float] = (0.0, 0.0)  # left end of the first filament [µm]
+    line_load: tuple[float, float] = (0.0, 0.0)  # dead load q [pN/µm]
+
+    @property
+    def shear_factor(self) -> float:
+        """Shear correction factor k_s.
+
+        Default: Cowper's value for a solid circular section,
+        k_s = 6(1+ν)/(7+6ν) (0.886 at ν = 0.3).
+        """
+        if self.shear_correction is not None:
+            return self.shear_correction
+        nu = self.poisson_ratio
+        return 6 * (1 + nu) / (7 + 6 * nu)
+
+    @property
+    def shear_modulus(self) -> float:
+        """G = E / (2 (1 + ν))."""
+        return self.youngs_modulus / (2 * (1 + self.poisson_ratio))
+
+    @property
+    def bending_stiffness(self) -> float:
+        """κ = EI [pN·µm²]."""
+        return self.youngs_modulus * self.inertia
+
+    @property
+    def axial_stiffness(self) -> float:
+        """EA [pN]."""
+        return self.youngs_modulus * self.area
+
+    @property
+    def shear_stiffness(self) -> float:
+        """G A_s = k_s G A [pN]."""
+        return self.shear_factor * self.shear_modulus * self.area
+
+
+@dataclass(frozen=True)
+class Support:
+    """One end of the filament: support type and the loads applied there."""
+
+    type: str = "pinned"
+    force: tuple[float, float] = (0.0, 0.0)  # [Fx, Fy] in pN
+    moment: float = 0.0  # pN·µm
+
+    @property
+    def constrained(self) -> tuple[bool, bool, bool]:
+        """Which of (u_x, u_y, θ) this support fixes."""
+        return SUPPORT_CONSTRAINTS[self.type]
+
+
+@dataclass(frozen=True)
+class Supports:
+    left: Support = field(default_factory=lambda: Support(type="pinned"))
+    right: Support = field(default_factory=lambda: Support(type="roller"))
+
+
+@dataclass(frozen=True)
+class Environment:
+    temperature: float = 293.0  # K
+    viscosity: float = 1e-3  # η [pN·s/µm²] (= 1e-3 Pa·s)
+
+
+@dataclass(frozen=True)
+class Drag:
+    """Drag coefficients per unit length; None takes the slender-cylinder default."""
+
+    parallel: float | None = None  # ζ_∥ [pN·s/µm²], default 2πη
+    perpendicular: float | None = None  # ζ_⊥, default 4πη
+    rotational: float | None = None  # ζ_r [pN·s], default 4πη r², r = √(A/π)
+
+
+@dataclass(frozen=True)
+class Time:
+    """Implicit Euler time stepping (absent: a static equilibrium solve)."""
+
+    dt: float = 0.01  # s
+    steps: int = 50000
+    burn_in: int = 0  # steps discarded before averaging
+
+
+@dataclass(frozen=True)
+class Solver:
+    """Newton (PETSc SNES) settings."""
+
+    rtol: float = 1e-10
+    atol: float = 1e-10  # pN; the round-off floor of EA·Γ1 for EA ~ 1e5 pN is ~1e-11
+    stol: float = 1e-12  # relative Newton step that counts as converged
+    max_iterations: int = 50
+    load_increments: int = 1  # initial number of load increments (static)
+    max_bisections: int = 12  # how often an increment may be halved
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    systems: int = 1
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Output:
+    xdmf: bool = True
+    every: int = 0  # time series: write XDMF every k steps (0: only the final state)
+
+
+@dataclass(frozen=True)
+class Scene:
+    filament: Filament = field(default_factory=Filament)
+    supports: Supports = field(default_factory=Supports)
+    environment: Environment = field(default_factory=Environment)
+    potential: Any = None  # fenics_filament.potentials.parameters.PotentialParameters
+    drag: Drag = field(default_factory=Drag)
+    time: Time | None = None
+    solver: Solver = field(default_factory=Solver)
+    ensemble: Ensemble = field(default_factory=Ensemble)
+    output: Output = field(default_factory=Output)
+
+    @property
+    def is_static(self) -> bool:
+        return self.time is None
+
+    def to_dict(self) -> dict:
+        """The scene as resolved (defaults filled in), JSON-serialisable."""
+        out = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if value is None:
+                out[f.name] = None
+            elif dataclasses.is_dataclass(value):
+                out[f.name] = dataclasses.asdict(value)
+            else:
+                out[f.name] = value
+        out["filament"]["shear_factor"] = self.filament.shear_factor
+        return out
+
+
+# ---------------------------------------------------------------------------
+# Parsing
+# ---------------------------------------------------------------------------
+
+
+def _parse_filament(table: dict) -> Filament:
+    p = "filament"
+    _reject_unknown(table, {f.name for f in dataclasses.fields(Filament)}, p)
+    d = Filament()
+    kw = {
+        "length": _positive(table.get("length", d.length), f"{p}.length"),
+        "elements": _positive_integer(table.get("elements", d.elements), f"{p}.elements"),
+        "youngs_modulus": _positive(
+            table.get("youngs_modulus", d.youngs_modulus), f"{p}.youngs_modulus"
+        ),
+        "poisson_ratio": _number(table.get("poisson_ratio", d.poisson_ratio), f"{p}.poisson_ratio"),
+        "area": _positive(table.get("area", d.area), f"{p}.area"),
+        "inertia": _positive(table.get("inertia", d.inertia), f"{p}.inertia"),
+        "polar_inertia": _positive(
+            table.get("polar_inertia", d.polar_inertia), f"{p}.polar_inertia"
+        ),
+        "count": _positive_integer(table.get("count", d.count), f"{p}.count"),
+        "spacing": _positive(table.get("spacing", d.spacing), f"{p}.spacing"),
+        "origin": _vector2(table.get("origin", d.origin), f"{p}.origin"),
+        "line_load": _vector2(table.get("line_load", d.line_load), f"{p}.line_load"),
+    }
+    if not -1.0 < kw["poisson_ratio"] < 0.5:
+        raise SceneError(f"{p}.poisson_ratio", f"must lie in (-1, 0.5) (got {kw['poisson_ratio']})")
+    if "shear_correction" in table:
+        kw["shear_correction"] = _positive(table["shear_correction"], f"{p}.shear_correction")
+    return Filament(**kw)
+
+
+def _parse_support(table: dict, key: str, default: Support) -> Support:
+    _reject_unknown(table, {"type", "force", "moment"}, key)
+    support = Support(
+        type=_choice(table.get("type", default.type), f"{key}.type", SUPPORT_TYPES),
+        force=_vector2(table.get("force", default.force), f"{key}.force"),
+        moment=_number(table.get("moment", default.moment), f"{key}.moment"),
+    )
+    loads = (*support.force, support.moment)
+    names = ("force[0]", "force[1]", "moment")
+    for fixed, load, name in zip(support.constrained, loads, names, strict=True):
+        if fixed and load != 0.0:
+            raise SceneError(
+                f"{key}.{name}",
+                f"a load on a direction the {support.type} support fixes is a reaction; "
+                "it cannot be prescribed",
+            )
+    return support
+
+
+def _parse_supports(table: dict) -> Supports:
+    _reject_unknown(table, {"left", "right"}, "supports")
+    d = Supports()
+    return Supports(
+        left=_parse_support(
+            _table(table.get("left", {}), "supports.left"), "supports.left", d.left
+        ),
+        right=_parse_support(
+            _table(table.get("right", {}), "supports.right"), "supports.right", d.right
+        ),
+    )
+
+
+def _parse_simple(cls, table: dict, prefix: str, checks: dict):
+    """Parse a flat section whose fields all have a check function."""
+    _reject_unknown(table, {f.name for f in dataclasses.fields(cls)}, prefix)
+    kw = {}
+    for name, check in checks.items():
+        if name in table:
+            kw[name] = check(table[name], f"{prefix}.{name}")
+    return cls(**kw)
+
+
+def _parse_potential(table: dict):
+    # Imported here: a scene without a potential never touches the module.
+    from fenics_filament.potentials.parameters import PotentialParameters
+
+    return PotentialParameters.from_mapping(table)
+
+
+SECTIONS = (
+    "filament",
+    "supports",
+    "environment",
+    "potential",
+    "drag",
+    "time",
+    "solver",
+    "ensemble",
+    "output",
+)
+
+
+def scene_from_mapping(data: dict) -> Scene:
+    """Validate a parsed scene table and return the resolved :class:`Scene`."""
+    _reject_unknown(data, set(SECTIONS), "")
+    tables = {name: _table(data[name], name) for name in SECTIONS if name in data}
+
+    filament = _parse_filament(tables.get("filament", {}))
+    supports = _parse_supports(tables.get("supports", {}))
+    environment = _parse_simple(
+        Environment,
+        tables.get("environment", {}),
+        "environment",
+        {"temperature": _non_negative, "viscosity": _positive},
+    )
+    drag = _parse_simple(
+        Drag,
+        tables.get("drag", {}),
+        "drag",
+        {"parallel": _positive, "perpendicular": _positive, "rotational": _positive},
+    )
+    time = None
+    if "time" in tables:
+        time = _parse_simple(
+            Time,
+            tables["time"],
+            "time",
+            {"dt": _positive, "steps": _positive_integer, "burn_in": _non_negative_integer},
+        )
+        if time.burn_in >= time.steps:
+            raise SceneError("time.burn_in", f"must be < time.steps ({time.steps})")
+    solver = _parse_simple(
+        Solver,
+        tables.get("solver", {}),
+        "solver",
+        {
+            "rtol": _positive,
+            "atol": _positive,
+            "stol": _non_negative,
+            "max_iterations": _positive_integer,
+            "load_increments": _positive_integer,
+            "max_bisections": _non_negative_integer,
+        },
+    )
+    ensemble = _parse_simple(
+        Ensemble,
+        tables.get("ensemble", {}),
+        "ensemble",
+        {"systems": _positive_integer, "seed": _non_negative_integer},
+    )
+    output = _parse_simple(
+        Output,
+        tables.get("output", {}),
+        "output",
+        {"xdmf": _boolean, "every": _non_negative_integer},
+    )
+    potential = _parse_potential(tables["potential"]) if "potential" in tables else None
+
+    scene = Scene(
+        filament=filament,
+        supports=supports,
+        environment=environment,
+        potential=potential,
+        drag=drag,
+        time=time,
+        solver=solver,
+        ensemble=ensemble,
+        output=output,
+    )
+    _check_consistency(scene)
+    return scene
+
+
+def _fixes_rigid_motion(left: Support, right: Support) -> bool:
+    """Do the two supports remove the three planar rigid-body motions?"""
+    types = {left.type, right.type}
+    if "clamped" in types:
+        return True
+    if left.type == "pinned" and right.type in ("pinned", "roller"):
+        return True
+    return right.type == "pinned" and left.type in ("pinned", "roller")
+
+
+def _check_consistency(scene: Scene) -> None:
+    """Checks that involve more than one section."""
+    if scene.is_static and not _fixes_rigid_motion(scene.supports.left, scene.supports.right):
+        raise SceneError(
+            "supports",
+            f"a static solve needs supports that fix rigid-body motion "
+            f"(got left={scene.supports.left.type}, right={scene.supports.right.type}); "
+            "use clamped, or pinned with pinned/roller, or add a [time] section",
+        )
+    if scene.potential is not None:
+        f = scene.filament
+        x0, y0 = f.origin
+        scene.potential.check_covers(x0, x0 + f.length, y0, y0 + (f.count - 1) * f.spacing)
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene TOML file."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise SceneError("scene", f"file not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError("scene", f"{path} is not valid TOML: {exc}") from None
+    return scene_from_mapping(data)
+
+
+def default_scene() -> Scene:
+    """The built-in scene: the paper's filament under the defaults above."""
+    return scene_from_mapping({})

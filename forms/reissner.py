@@ -1,0 +1,107 @@
+r"""Planar geometrically exact Reissner beam: the weak forms, in pure UFL.
+
+Nothing here knows about a mesh, a solver or a scene: every function takes
+UFL objects (coefficients, test functions, constants, measures) and returns
+UFL expressions or forms. The FE side (:mod:`fenics_filament.beam`) builds
+the spaces and the measures and hands them in.
+
+Kinematics (SPEC.md, "The filament"). The reference configuration is
+straight, with unit tangent :math:`\mathbf t_0` (the mesh direction) and
+arclength :math:`s`. Unknowns: displacement :math:`\mathbf u = (u_x, u_y)`
+and cross-section rotation :math:`\theta`, measured from the x axis. The
+current centreline is :math:`\mathbf r = \mathbf X + \mathbf u`, the
+cross-section frame :math:`\mathbf t_1 = (\cos\theta, \sin\theta)`,
+:math:`\mathbf t_2 = (-\sin\theta, \cos\theta)`, and the material strains
+
+.. math::
+    \Gamma_1 = \mathbf r'\cdot\mathbf t_1 - 1, \qquad
+    \Gamma_2 = \mathbf r'\cdot\mathbf t_2, \qquad
+    K = \theta' .
+
+Stored energy per unit reference length
+:math:`\tfrac12 EA\,\Gamma_1^2 + \tfrac12 GA_s\,\Gamma_2^2 + \tfrac12 EI\,K^2`.
+
+Locking. With P1 interpolation of (u, θ) the axial and shear strains are
+integrated with the one-point (midpoint) rule: uniformly reduced
+integration, the classic cure of shear and membrane locking for two-node
+Reissner elements. The bending strain θ' is constant on a P1 element, so the
+one-point rule integrates it exactly as well; the whole elastic energy then
+uses ``quadrature_degree = 0``. The convergence tests in
+``tests/test_beam_static.py`` show that the cure works down to the paper's
+slenderness (EA L²/EI ≈ 1.8·10⁹).
+"""
+
+import ufl
+
+
+def reference_tangent_derivative(f, t0):
+    r"""Derivative :math:`df/ds` along a straight reference line with tangent ``t0``.
+
+    On an interval mesh embedded in the plane, ``ufl.grad`` is the tangential
+    gradient :math:`(df/ds)\,\mathbf t_0`; contracting with ``t0`` gives
+    :math:`df/ds` for scalar and vector ``f`` alike.
+    """
+    return ufl.dot(ufl.grad(f), t0)
+
+
+def director_frame(theta):
+    r"""Cross-section frame :math:`(\mathbf t_1, \mathbf t_2)` for rotation ``theta``."""
+    t1 = ufl.as_vector((ufl.cos(theta), ufl.sin(theta)))
+    t2 = ufl.as_vector((-ufl.sin(theta), ufl.cos(theta)))
+    return t1, t2
+
+
+def material_strains(u, theta, t0):
+    r"""Axial, shear and bending strains :math:`(\Gamma_1, \Gamma_2, K)` (SPEC.md)."""
+    dr_ds = t0 + reference_tangent_derivative(u, t0)
+    t1, t2 = director_frame(theta)
+    axial = ufl.dot(dr_ds, t1) - 1
+    shear = ufl.dot(dr_ds, t2)
+    curvature = reference_tangent_derivative(theta, t0)
+    return axial, shear, curvature
+
+
+def stored_energy_density(u, theta, t0, EA, GAs, EI):
+    r"""Elastic energy per unit reference length of the Reissner beam."""
+    axial, shear, curvature = material_strains(u, theta, t0)
+    return 0.5 * EA * axial**2 + 0.5 * GAs * shear**2 + 0.5 * EI * curvature**2
+
+
+def elastic_residual(u, theta, v, eta, t0, EA, GAs, EI, dx):
+    r"""Internal virtual work :math:`\delta\Pi_{int}` for test functions ``(v, eta)``.
+
+    Written out from the strains rather than by differentiating the energy, so
+    that the form reads as the virtual work of the section forces:
+
+    .. math::
+        \delta\Pi_{int} = \int \big(N\,\delta\Gamma_1 + Q\,\delta\Gamma_2
+        + M\,\delta K\big)\,ds,
+
+    with :math:`N = EA\,\Gamma_1`, :math:`Q = GA_s\,\Gamma_2`,
+    :math:`M = EI\,K` and the variations
+    :math:`\delta\Gamma_1 = \mathbf v'\cdot\mathbf t_1 + \eta\,\mathbf r'\cdot\mathbf t_2`,
+    :math:`\delta\Gamma_2 = \mathbf v'\cdot\mathbf t_2 - \eta\,\mathbf r'\cdot\mathbf t_1`,
+    :math:`\delta K = \eta'`. ``dx`` must carry the reduced (one-point) rule.
+    """
+    dr_ds = t0 + reference_tangent_derivative(u, t0)
+    t1, t2 = director_frame(theta)
+    axial, shear, curvature = material_strains(u, theta, t0)
+    dv_ds = reference_tangent_derivative(v, t0)
+    d_axial = ufl.dot(dv_ds, t1) + eta * ufl.dot(dr_ds, t2)
+    d_shear = ufl.dot(dv_ds, t2) - eta * ufl.dot(dr_ds, t1)
+    d_curvature = reference_tangent_derivative(eta, t0)
+    return (EA * axial * d_axial + GAs * shear * d_shear + EI * curvature * d_curvature) * dx
+
+
+def end_load_work(end_load, v, eta, ds_end):
+    r"""Virtual work of a point force and moment at a filament end.
+
+    ``end_load`` is a 3-vector coefficient :math:`(F_x, F_y, M)` and
+    ``ds_end`` the exterior-facet (vertex) measure of that end.
+    """
+    return (end_load[0] * v[0] + end_load[1] * v[1] + end_load[2] * eta) * ds_end
+
+
+def line_load_work(line_load, v, dx):
+    r"""Virtual work :math:`\int \mathbf q\cdot\delta\mathbf r\,ds` of a dead line load."""
+    return ufl.dot(line_load, v) * dx
