@@ -104,7 +104,8 @@ class FilamentSystem:
         self.EA = constant(filament.axial_stiffness)
         self.GAs = constant(filament.shear_stiffness)
         self.EI = constant(filament.bending_stiffness)
-        self.load_factor = constant(1.0)
+        self.load_factor = constant(1.0)  # scales the end loads
+        self.body_factor = constant(1.0)  # scales the line load
         self.line_load = fem.Constant(msh, np.array(filament.line_load, dtype=default_scalar_type))
         self.t0 = ufl.as_vector((1.0, 0.0))
 
@@ -125,9 +126,26 @@ class FilamentSystem:
         self.dx_nodal = ufl.Measure("dx", domain=msh, metadata=NODAL)
         self.ds = ufl.Measure("ds", domain=msh, subdomain_data=self.end_tags)
 
-        # Collapsed component spaces, for output and nodal maps.
-        self.V_u, self._u_map = self.W.sub(0).collapse()
-        self.V_theta, self._theta_map = self.W.sub(2).collapse()
+        # Nodal maps: node j of the collapsed component spaces carries
+        # (u_x, u_y, θ) at W dofs node_dofs[j]; node_coordinates[j] is its
+        # reference position X.
+        maps, coords = [], []
+        for i in range(3):
+            V_i, map_i = self.W.sub(i).collapse()
+            maps.append(np.asarray(map_i).ravel())
+            coords.append(V_i.tabulate_dof_coordinates()[:, :2])
+        if not all(np.allclose(coords[0], c) for c in coords[1:]):
+            raise RuntimeError("collapsed component spaces do not share their node order")
+        self.node_dofs = np.stack(maps, axis=1)
+        self.node_coordinates = coords[0]
+
+        # Output spaces (vector displacement, scalar rotation) and their node maps.
+        self.V_u = fem.functionspace(msh, ("Lagrange", 1, (2,)))
+        self.V_theta = fem.functionspace(msh, ("Lagrange", 1))
+        self._u_nodes = _match_nodes(self.node_coordinates, self.V_u.tabulate_dof_coordinates())
+        self._theta_nodes = _match_nodes(
+            self.node_coordinates, self.V_theta.tabulate_dof_coordinates()
+        )
 
     # -- set-up helpers ------------------------------------------------------
 
@@ -185,24 +203,35 @@ class FilamentSystem:
             u, theta, v, eta, self.t0, self.EA, self.GAs, self.EI, self.dx_reduced
         )
 
-    def external_work(self):
-        """Virtual work of the end loads and the line load, times the load factor.
+    def end_load_work(self):
+        """Virtual work of the end forces and moments, times ``load_factor``.
 
-        Returns None when the scene applies no external load at all.
+        None when no end carries a load.
         """
         v, eta = self.test_functions()
-        terms = []
-        for support, load, tag in (
-            (self.supports.left, self.left_load, LEFT),
-            (self.supports.right, self.right_load, RIGHT),
-        ):
-            if any(support.force) or support.moment:
-                terms.append(reissner.end_load_work(load, v, eta, self.ds(tag)))
-        if any(self.filament.line_load):
-            terms.append(reissner.line_load_work(self.line_load, v, self.dx_nodal))
+        terms = [
+            reissner.end_load_work(load, v, eta, self.ds(tag))
+            for support, load, tag in (
+                (self.supports.left, self.left_load, LEFT),
+                (self.supports.right, self.right_load, RIGHT),
+            )
+            if any(support.force) or support.moment
+        ]
         if not terms:
             return None
         return self.load_factor * sum(terms[1:], terms[0])
+
+    def body_load_work(self):
+        """Virtual work of the dead line load, times ``body_factor``; None without one."""
+        if not any(self.filament.line_load):
+            return None
+        v, _ = self.test_functions()
+        return self.body_factor * reissner.line_load_work(self.line_load, v, self.dx_nodal)
+
+    def external_work(self):
+        """Virtual work of all external loads (end loads and line load); None without any."""
+        terms = [t for t in (self.end_load_work(), self.body_load_work()) if t is not None]
+        return sum(terms[1:], terms[0]) if terms else None
 
     def stored_energy(self):
         """Elastic energy functional (a UFL form of rank 0)."""
@@ -222,13 +251,40 @@ class FilamentSystem:
         left, right = self.end_state(self.left_ends), self.end_state(self.right_ends)
         return -(right[:, 0] - left[:, 0])
 
+    def centreline(self, index: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Nodes of filament ``index`` ordered by arclength: (s, r, θ).
+
+        ``s`` the reference arclength, ``r`` the current positions X + u (N, 2),
+        ``θ`` the rotations.
+        """
+        X = self.node_coordinates
+        y_ref = self.filament.origin[1] + index * self.filament.spacing
+        mine = np.flatnonzero(np.isclose(X[:, 1], y_ref))
+        mine = mine[np.argsort(X[mine, 0])]
+        values = self.w.x.array[self.node_dofs[mine]]
+        s = X[mine, 0] - self.filament.origin[0]
+        return s, X[mine] + values[:, :2], values[:, 2]
+
     def output_functions(self):
         """Displacement (vector P1) and rotation (P1) Functions for XDMF."""
         u = fem.Function(self.V_u, name="displacement")
         theta = fem.Function(self.V_theta, name="rotation")
-        u.x.array[:] = self.w.x.array[self._u_map]
-        theta.x.array[:] = self.w.x.array[self._theta_map]
+        a = self.w.x.array
+        u.x.array[:] = a[self.node_dofs[self._u_nodes, :2]].ravel()
+        theta.x.array[:] = a[self.node_dofs[self._theta_nodes, 2]]
         return u, theta
+
+
+def _match_nodes(reference: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """For each row of ``other`` (coordinates), the index of the same point in ``reference``."""
+    other = other[:, : reference.shape[1]]
+    ref_order = np.lexsort(reference.T[::-1])
+    other_order = np.lexsort(other.T[::-1])
+    if not np.allclose(reference[ref_order], other[other_order]):
+        raise RuntimeError("node sets differ")
+    out = np.empty(len(other), dtype=np.int64)
+    out[other_order] = ref_order
+    return out
 
 
 def _vertex_to_geometry(msh: mesh.Mesh) -> np.ndarray:
@@ -236,7 +292,7 @@ def _vertex_to_geometry(msh: mesh.Mesh) -> np.ndarray:
     tdim = msh.topology.dim
     msh.topology.create_connectivity(tdim, 0)
     c_to_v = msh.topology.connectivity(tdim, 0)
-    dofmap = msh.geometry.dofmap
+    dofmap = msh.geometry.dofmaps[0]
     n_vertices = msh.topology.index_map(0).size_local + msh.topology.index_map(0).num_ghosts
     out = np.empty(n_vertices, dtype=np.int64)
     for c in range(dofmap.shape[0]):

@@ -41,7 +41,7 @@ def snes_options(params: Solver) -> dict:
         "snes_linesearch_type": "basic",
         "snes_rtol": params.rtol,
         "snes_atol": params.atol,
-        "snes_stol": params.stol,
+        "snes_stol": 0.0,
         "snes_max_it": params.max_iterations,
         "snes_divergence_tolerance": "unlimited",
         "ksp_type": "preonly",
@@ -54,9 +54,40 @@ def unique_prefix(name: str) -> str:
     return f"ff_{name}_{next(_counter)}_"
 
 
+def convergence_test(params: Solver):
+    """SNES convergence test: residual (absolute or relative) or an absolute step.
+
+    PETSc's own step test is relative to ‖x‖, which is useless about the
+    undeformed state (x ≈ 0), and the residual of this beam has a round-off
+    floor of about eps·EA·√(dofs) (1e-10 pN and more) that a fixed absolute
+    residual tolerance may not reach. A Newton step below ``xtol`` in the
+    max norm (µm, rad) is converged: the error after it is of its square.
+    """
+    Reason = PETSc.SNES.ConvergedReason
+    state = {"fnorm0": None}
+
+    def test(snes, iteration, norms):
+        _, _, fnorm = norms
+        if iteration == 0:
+            state["fnorm0"] = fnorm
+        if fnorm != fnorm:
+            return Reason.DIVERGED_FNORM_NAN
+        if fnorm <= params.atol:
+            return Reason.CONVERGED_FNORM_ABS
+        if iteration > 0 and fnorm <= params.rtol * state["fnorm0"]:
+            return Reason.CONVERGED_FNORM_RELATIVE
+        if iteration > 0 and snes.getSolutionUpdate().norm(PETSc.NormType.INFINITY) <= params.xtol:
+            return Reason.CONVERGED_SNORM_RELATIVE
+        if iteration >= params.max_iterations:
+            return Reason.DIVERGED_MAX_IT
+        return Reason.ITERATING
+
+    return test
+
+
 def nonlinear_problem(F, w, bcs, params: Solver, name: str, J=None):
     """A :class:`dolfinx.fem.petsc.NonlinearProblem` with the project's SNES options."""
-    return dolfinx.fem.petsc.NonlinearProblem(
+    problem = dolfinx.fem.petsc.NonlinearProblem(
         F,
         w,
         bcs=bcs,
@@ -64,6 +95,8 @@ def nonlinear_problem(F, w, bcs, params: Solver, name: str, J=None):
         petsc_options_prefix=unique_prefix(name),
         petsc_options=snes_options(params),
     )
+    problem.solver.setConvergenceTest(convergence_test(params))
+    return problem
 
 
 def solve_checked(problem) -> int:

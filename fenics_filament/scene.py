@@ -214,8 +214,8 @@ class Solver:
     """Newton (PETSc SNES) settings."""
 
     rtol: float = 1e-10
-    atol: float = 1e-10  # pN; the round-off floor of EA·Γ1 for EA ~ 1e5 pN is ~1e-11
-    stol: float = 1e-12  # relative Newton step that counts as converged
+    atol: float = 1e-12  # residual norm [pN] that counts as converged
+    xtol: float = 1e-12  # Newton step (max norm, µm and rad) that counts as converged
     max_iterations: int = 50
     load_increments: int = 1  # initial number of load increments (static)
     max_bisections: int = 12  # how often an increment may be halved
@@ -395,7 +395,7 @@ def scene_from_mapping(data: dict) -> Scene:
         {
             "rtol": _positive,
             "atol": _positive,
-            "stol": _non_negative,
+            "xtol": _positive,
             "max_iterations": _positive_integer,
             "load_increments": _positive_integer,
             "max_bisections": _non_negative_integer,

@@ -1,10 +1,19 @@
 """Static equilibrium of a filament system, with adaptive load increments.
 
-The loads (end forces and moments, line load, and whatever extra residual a
-caller adds, e.g. a potential) are scaled by ``system.load_factor`` from 0
-to 1. The full load is tried in ``solver.load_increments`` steps; an
-increment whose Newton solve fails is undone and halved, up to
-``solver.max_bisections`` times in a row.
+Loads are applied in two stages, because the order matters for Newton:
+
+1. the end loads (forces, moments; ``system.load_factor`` from 0 to 1) on
+   their own, so that a tension is in the tangent stiffness before any
+   transverse load acts: the unloaded straight beam's tangent has no
+   geometric stiffness, and its linear response to a transverse load can be
+   orders of magnitude too large;
+2. the body loads (line load: ``system.body_factor`` from 0 to 1) together
+   with any ``extra`` residual term (e.g. a potential, which enters at full
+   strength).
+
+Each stage is tried in ``solver.load_increments`` steps; an increment whose
+Newton solve fails is undone and halved, up to ``solver.max_bisections``
+times in a row.
 """
 
 from dataclasses import asdict, dataclass
@@ -26,31 +35,25 @@ class StaticResult:
         return asdict(self)
 
 
-def static_residual(system: FilamentSystem, extra=None):
+def static_residual(system: FilamentSystem, extra=None, end_loads=True, body_loads=True):
     """Residual of the static problem: internal minus external virtual work (+ extra)."""
     F = system.elastic_residual()
-    external = system.external_work()
-    if external is not None:
-        F = F - external
+    for on, work in ((end_loads, system.end_load_work()), (body_loads, system.body_load_work())):
+        if on and work is not None:
+            F = F - work
     if extra is not None:
         F = F + extra
     return F
 
 
-def solve_static(
-    system: FilamentSystem, params: Solver, extra=None, J=None, name: str = "static"
-) -> StaticResult:
-    """Solve for equilibrium from the current state of ``system.w`` (the initial guess)."""
-    problem = nonlinear_problem(
-        static_residual(system, extra), system.w, system.bcs, params, name, J=J
-    )
-    result = StaticResult()
+def _ramp(problem, factor, system, params, result) -> None:
+    """Raise the Constant ``factor`` from 0 to 1 in adaptive increments."""
     saved = system.w.x.array.copy()
     reached, step = 0.0, 1.0 / params.load_increments
     failures_in_a_row = 0
     while reached < 1.0:
         target = min(1.0, reached + step)
-        system.load_factor.value = target
+        factor.value = target
         try:
             result.newton_iterations += solve_checked(problem)
         except NewtonFailure:
@@ -58,7 +61,7 @@ def solve_static(
             failures_in_a_row += 1
             result.bisections += 1
             if failures_in_a_row > params.max_bisections:
-                system.load_factor.value = reached
+                factor.value = reached
                 raise
             step /= 2
             continue
@@ -68,4 +71,34 @@ def solve_static(
         saved[:] = system.w.x.array
         if not np.all(np.isfinite(saved)):
             raise FloatingPointError("static solve produced a non-finite state")
+
+
+def solve_static(
+    system: FilamentSystem, params: Solver, extra=None, J=None, name: str = "static"
+) -> StaticResult:
+    """Solve for equilibrium, starting from the current ``system.w`` (the initial guess).
+
+    ``extra`` is a residual term added to the beam's (for example
+    :meth:`PotentialCoupling.residual`), ``J`` the full Jacobian when
+    ``extra`` depends on the state through coefficients UFL cannot
+    differentiate (``None``: UFL's derivative of the residual).
+    """
+    result = StaticResult()
+    has_end = system.end_load_work() is not None
+    has_body = system.body_load_work() is not None or extra is not None
+    if has_end and has_body:
+        # Stage 1: end loads alone (elastic + end loads: UFL's Jacobian is exact).
+        system.body_factor.value = 0.0
+        stage1 = nonlinear_problem(
+            static_residual(system, body_loads=False), system.w, system.bcs, params, name
+        )
+        _ramp(stage1, system.load_factor, system, params, result)
+    problem = nonlinear_problem(
+        static_residual(system, extra), system.w, system.bcs, params, name, J=J
+    )
+    if has_body:
+        system.load_factor.value = 1.0
+        _ramp(problem, system.body_factor, system, params, result)
+    else:
+        _ramp(problem, system.load_factor, system, params, result)
     return result
