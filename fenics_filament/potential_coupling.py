@@ -1,0 +1,184 @@
+r"""Coupling of a filament system to a quenched random potential (paper, section VI.B).
+
+The potential's virtual work, Eq. eq:sim_virtual_work_pot, is added to the
+residual as :math:`+\,s\int \nabla V(\mathbf r)\cdot\delta\mathbf r\,ds` and its
+consistent linearisation :math:`s\int \delta\mathbf r\cdot(\nabla\nabla V)\,\Delta\mathbf u\,ds`
+to the Jacobian (pure UFL in :mod:`fenics_filament.forms.potential`), with
+:math:`s` = :attr:`PotentialCoupling.scale` (a Constant, default 1, that a
+static solve may ramp).
+
+Quadrature: the paper's trapezoidal rule per element (``system.dx_nodal``,
+the two-point GLL rule). The field enters through P1 Functions holding V, ∇V
+and ∇∇V at the nodes; at the GLL points (the nodes) their interpolants are the
+exact nodal values, so the assembled force is exactly
+:math:`\sum_i w_i \nabla V(\mathbf X_i + \mathbf u_i)\cdot\mathbf v_i` with
+trapezoidal weights :math:`w_i`, and it is the exact gradient of the assembled
+energy :math:`\sum_i w_i V(\mathbf X_i + \mathbf u_i)` (tested by finite
+differences in ``tests/test_potential_coupling.py``).
+
+Before every residual assembly the Functions are refreshed from the current
+Newton iterate: :func:`attach_coupling` re-registers the SNES function of a
+:class:`dolfinx.fem.petsc.NonlinearProblem` as "``coupling.update(x)``, then
+:func:`dolfinx.fem.petsc.assemble_residual` with the problem's own context".
+SNES evaluates the Jacobian at the point of the last residual evaluation, so
+the Hessian is always the one of the current iterate (the Jacobian callback
+checks it anyway).
+
+Node ↔ dof maps are built from the collapsed component spaces
+(``W.sub(i).collapse()``) and the cell dof lists: nothing assumes an
+interleaved layout. The system's mesh lives on one process (``COMM_SELF``,
+see :mod:`fenics_filament.beam`).
+"""
+
+from mpi4py import MPI  # noqa: F401  (loads MPI before dolfinx)
+
+import dolfinx.fem.petsc
+import numpy as np
+import ufl
+from dolfinx import default_scalar_type, fem
+
+from fenics_filament.beam import FilamentSystem
+from fenics_filament.forms import potential as potential_forms
+from fenics_filament.potentials import RandomField
+
+
+def _collapse(sub: fem.FunctionSpace):
+    """``sub.collapse()`` as (space, map into the parent's dof array)."""
+    space, parent = sub.collapse()
+    if isinstance(parent, list | tuple):  # 0.11 returns [map]
+        (parent,) = parent
+    return space, np.asarray(parent)
+
+
+def _node_dofs(space: fem.FunctionSpace, reference: fem.FunctionSpace) -> np.ndarray:
+    """Index into ``space``'s dof array for each node (= dof of the scalar ``reference``).
+
+    ``space`` is a scalar collapsed space on the same mesh and element as
+    ``reference``; the correspondence goes through the cell dof lists, so no
+    numbering is assumed to agree.
+    """
+    ref = reference.dofmap.list
+    own = space.dofmap.list
+    out = np.full(reference.dofmap.index_map.size_local + reference.dofmap.index_map.num_ghosts, -1)
+    out[ref.ravel()] = own.ravel()
+    assert np.all(out >= 0)
+    return out
+
+
+class PotentialCoupling:
+    """The potential's virtual work on a :class:`FilamentSystem` in one field.
+
+    Attributes: ``scale`` (Constant multiplying the residual, the Jacobian and the
+    energy), ``V``, ``grad_V``, ``hess_V`` (P1 Functions at the nodes), ``field``
+    (the :class:`RandomField`; :meth:`set_field` swaps it, e.g. per realisation),
+    ``evaluations`` (number of field evaluations so far).
+    """
+
+    def __init__(self, system: FilamentSystem, field: RandomField):
+        self.system = system
+        self.field = field
+        msh = system.mesh
+        W = system.W
+        self.scale = fem.Constant(msh, default_scalar_type(1.0))
+
+        # Coefficient spaces: P1 scalar, vector and tensor.
+        self.V = fem.Function(fem.functionspace(msh, ("Lagrange", 1)), name="potential")
+        self.grad_V = fem.Function(fem.functionspace(msh, ("Lagrange", 1, (2,))), name="grad_V")
+        self.hess_V = fem.Function(fem.functionspace(msh, ("Lagrange", 1, (2, 2))), name="hess_V")
+
+        # Nodes are the dofs of the collapsed u_x space.
+        S0, map0 = _collapse(W.sub(0))
+        S1, map1 = _collapse(W.sub(1))
+        self._reference = S0.tabulate_dof_coordinates()[:, :2].copy()
+        self._ux = map0
+        self._uy = map1[_node_dofs(S1, S0)]
+        self._v = _node_dofs(self.V.function_space, S0)
+        G, H = self.grad_V.function_space, self.hess_V.function_space
+        self._g = []
+        for i in range(2):
+            Gi, gmap = _collapse(G.sub(i))
+            self._g.append(gmap[_node_dofs(Gi, S0)])
+        self._h = []  # row-major (0,0), (0,1), (1,0), (1,1)
+        for k in range(4):
+            Hk, hmap = _collapse(H.sub(k))
+            self._h.append(hmap[_node_dofs(Hk, S0)])
+        self._last = None  # nodal positions of the last evaluation
+        self.evaluations = 0
+
+        dx = system.dx_nodal
+        v, _ = system.test_functions()
+        dw = ufl.TrialFunction(W)
+        du = ufl.as_vector((dw[0], dw[1]))
+        self._residual = self.scale * potential_forms.potential_residual(self.grad_V, v, dx)
+        self._jacobian = self.scale * potential_forms.potential_jacobian(self.hess_V, v, du, dx)
+        self._energy = fem.form(self.scale * potential_forms.potential_energy(self.V, dx))
+        self.update(system.w.x.array)
+
+    # -- forms ---------------------------------------------------------------
+
+    def residual(self) -> ufl.Form:
+        """``+scale ∫ ∇V(r)·δr ds``: add it to the residual F."""
+        return self._residual
+
+    def jacobian(self) -> ufl.Form:
+        """``scale ∫ δr·(∇∇V) Δu ds``: add it to ``ufl.derivative(F_rest, w, dw)``."""
+        return self._jacobian
+
+    # -- state ---------------------------------------------------------------
+
+    def positions(self, x) -> np.ndarray:
+        """Current nodal positions X + u, shape (nodes, 2), for a W dof array ``x``."""
+        return self._reference + np.column_stack([x[self._ux], x[self._uy]])
+
+    def update(self, x) -> None:
+        """Refresh V, ∇V, ∇∇V at the nodal positions of ``x`` (PETSc Vec or W dof array)."""
+        array = x.array_r if hasattr(x, "array_r") else np.asarray(x)
+        points = self.positions(array)
+        if self._last is not None and np.array_equal(points, self._last):
+            return
+        V, grad, hess = self.field.evaluate(points)
+        self.V.x.array[self._v] = V
+        for i in range(2):
+            self.grad_V.x.array[self._g[i]] = grad[:, i]
+        for k in range(4):
+            self.hess_V.x.array[self._h[k]] = hess[:, k // 2, k % 2]
+        self._last = points
+        self.evaluations += 1
+
+    def set_field(self, field: RandomField) -> None:
+        """Use another realisation; re-evaluates at the current state."""
+        self.field = field
+        self._last = None
+        self.update(self.system.w.x.array)
+
+    def energy(self) -> float:
+        """``scale ∫ V(r) ds`` (trapezoidal rule) at the current state ``system.w``."""
+        self.update(self.system.w.x.array)
+        return float(fem.assemble_scalar(self._energy))
+
+
+def attach_coupling(problem, coupling: PotentialCoupling) -> None:
+    """Make ``problem``'s SNES refresh ``coupling`` before every residual assembly.
+
+    Composition: the registered residual callback and its context are read back
+    from the SNES and wrapped; the Jacobian callback is wrapped the same way
+    (a no-op unless the iterate changed since the last residual).
+    """
+    snes = problem.solver
+    b, (function, _, f_kwargs) = snes.getFunction()
+    A, P, (jacobian, _, j_kwargs) = snes.getJacobian()
+    f_kwargs, j_kwargs = dict(f_kwargs or {}), dict(j_kwargs or {})
+    assemble_residual = dolfinx.fem.petsc.assemble_residual
+    if function is not assemble_residual:
+        assemble_residual = function  # already wrapped or custom: compose with it
+
+    def residual(snes_, x, b_):
+        coupling.update(x)
+        assemble_residual(snes_, x, b_, **f_kwargs)
+
+    def jacobian_(snes_, x, A_, P_):
+        coupling.update(x)
+        jacobian(snes_, x, A_, P_, **j_kwargs)
+
+    snes.setFunction(residual, b)
+    snes.setJacobian(jacobian_, A, P)
