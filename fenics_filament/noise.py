@@ -1,0 +1,56 @@
+r"""Reproducible Wiener increments and their Brownian-bridge refinement.
+
+Every random number of a Brownian run is a pure function of
+``(seed, system, step)`` (and, inside a refined step, of the position of
+the substep in the bisection tree): the streams are
+:class:`numpy.random.SeedSequence` objects with ``entropy = seed`` and a
+``spawn_key`` naming the draw, fed to the counter-based Philox generator.
+Hence a result depends neither on how systems are spread over MPI ranks
+nor on where a run was interrupted and resumed (docs/dynamics.md, "Random
+streams").
+
+The increments are those of a standard Wiener process per degree of
+freedom, :math:`\Delta W \sim N(0, h)` over a (sub)step of length
+:math:`h`. The thermal loads are built from them in
+:mod:`fenics_filament.dynamics` (Eq. (D5) of docs/dynamics.md).
+
+Brownian bridge (Eq. (D8)). Given the increment :math:`\Delta W` over
+:math:`[t, t+h]`, the increment over the first half, conditioned on the
+sum, is :math:`\Delta W_1 = \Delta W/2 + \sqrt{h/4}\,z` with an
+independent standard normal :math:`z`, and :math:`\Delta W_2 = \Delta W -
+\Delta W_1`. Both halves are then exactly :math:`N(0, h/2)`, independent,
+and sum to the original increment: a refined step samples the *same*
+Brownian path, never new noise.
+"""
+
+import numpy as np
+
+#: spawn_key tags that keep the streams of different kinds apart.
+_STEP, _BRIDGE = 0, 1
+
+
+def _generator(seed: int, key: tuple[int, ...]) -> np.random.Generator:
+    sequence = np.random.SeedSequence(entropy=int(seed), spawn_key=tuple(int(k) for k in key))
+    return np.random.Generator(np.random.Philox(sequence))
+
+
+def wiener_increment(seed: int, system: int, step: int, size: int, h: float) -> np.ndarray:
+    r"""Increment :math:`\Delta W \sim N(0, h I)` of ``size`` Wiener processes over ``step``."""
+    z = _generator(seed, (_STEP, system, step)).standard_normal(size)
+    return np.sqrt(h) * z
+
+
+def bridge_split(
+    dW: np.ndarray, h: float, seed: int, system: int, step: int, path: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    r"""Split the increment ``dW`` over a (sub)step of length ``h`` into its two halves, Eq. (D8).
+
+    ``path`` locates the (sub)step in the bisection tree of step ``step``
+    (``()`` the full step, ``(0,)`` its first half, ``(0, 1)`` the second
+    quarter, ...). The split is deterministic in ``(seed, system, step,
+    path)``: refining the same substep twice gives the same halves.
+    """
+    code = int("1" + "".join(str(b) for b in path), 2)  # unique per path, ≥ 1
+    z = _generator(seed, (_BRIDGE, system, step, code)).standard_normal(dW.shape)
+    first = 0.5 * dW + np.sqrt(h / 4.0) * z
+    return first, dW - first
