@@ -9,10 +9,10 @@ thermal noise of Brownian runs and does not enter a static run (it is recorded
 in the summary). Temperature does not enter a static equilibrium either: the
 result is the T = 0 (athermal, "thermal part absent") shape of SPEC.md.
 
-Each system's filaments are solved together (one mesh, one Newton solve) from the
-straight state, with the end loads and the potential ramped together by the load
-factor (:func:`solve_static_coupled`, the loop of
-:func:`fenics_filament.static.solve_static` with the coupling attached).
+Each system's filaments are solved together (one mesh, one Newton solve): first
+the end loads alone, then the potential ramped in (:class:`CoupledStaticSolver`,
+the two stages of :func:`fenics_filament.static.solve_static` with the coupling
+attached to the SNES).
 
 Excess length. The summary gives, per filament, SPEC.md's ΔL = −u_x(L0) + u_x(0)
 (``excess_length``), which for a Reissner beam includes the axial stretch
@@ -55,9 +55,17 @@ THEORY_MODES = 256
 class CoupledStaticSolver:
     """Newton solver for the static equilibrium of ``system`` in a potential.
 
-    Built once per rank and reused for every realisation (:meth:`solve` swaps
-    the field), so the forms are compiled once. ``history`` holds the SNES
-    residual norms of the last solve, one list per load increment.
+    Two stages, as in :func:`fenics_filament.static.solve_static`: (1) the end
+    loads alone (elastic + end loads, UFL's exact Jacobian) ramped by
+    ``system.load_factor``, so that the tension is in the tangent stiffness
+    before any transverse load acts; (2) the potential, ramped by
+    ``coupling.scale`` from 0 to 1, with the Hessian term in the Jacobian and
+    the coupling attached to the SNES (:func:`attach_coupling`).
+
+    Built once per rank and reused for every realisation: the forms are compiled
+    once, and stage 1 (the same straight, tensioned state for every realisation)
+    is solved once; :meth:`solve` restarts stage 2 from it. ``history`` holds the
+    SNES residual norms of the last stage-2 solve, one list per increment.
     """
 
     def __init__(self, system: FilamentSystem, field: RandomField, params: Solver, name="athermal"):
@@ -70,36 +78,54 @@ class CoupledStaticSolver:
         attach_coupling(self.problem, self.coupling)
         self.history: list[list[float]] = []
         self.problem.solver.setMonitor(self._monitor)
+        self._prestate = None
+        self.prestate_result = StaticResult()
 
     def _monitor(self, snes, iteration, norm):
         if iteration == 0:
             self.history.append([])
         self.history[-1].append(float(norm))
 
-    def solve(self, field: RandomField | None = None, reset: bool = True) -> StaticResult:
-        """Equilibrium in ``field`` (default: the current one), from the straight state."""
-        if reset:
-            self.system.w.x.array[:] = 0.0
+    def prestate(self) -> np.ndarray:
+        """Stage 1: the equilibrium under the end loads alone (computed once)."""
+        if self._prestate is None:
+            system = self.system
+            system.w.x.array[:] = 0.0
+            if system.end_load_work() is not None:
+                stage1 = nonlinear_problem(
+                    static_residual(system), system.w, system.bcs, self.params, "athermal_ends"
+                )
+                ramp(stage1, [system.load_factor], system, self.params, self.prestate_result)
+            self._prestate = system.w.x.array.copy()
+        return self._prestate
+
+    def solve(self, field: RandomField | None = None) -> StaticResult:
+        """Equilibrium in ``field`` (default: the current one), from the stage-1 state."""
+        start = self.prestate()
+        self.system.load_factor.value = 1.0
+        self.system.w.x.array[:] = start
         if field is not None:
             self.coupling.set_field(field)
         self.history = []
-        return solve_static_coupled(self.system, self.params, self.coupling, self.problem)
+        result = StaticResult()
+        ramp(self.problem, [self.coupling.scale], self.system, self.params, result)
+        return result
 
 
-def solve_static_coupled(system, params: Solver, coupling, problem) -> StaticResult:
-    """:func:`fenics_filament.static.solve_static` with the potential ramped too.
+def ramp(problem, factors, system, params: Solver, result: StaticResult) -> None:
+    """Raise the Constants ``factors`` together from 0 to 1 in adaptive increments.
 
-    ``system.load_factor`` and ``coupling.scale`` go together from 0 to 1 in
-    ``params.load_increments`` steps; a failed increment is undone and halved.
+    ``params.load_increments`` steps; a failed increment is undone and halved,
+    up to ``params.max_bisections`` times in a row (the loop of
+    :mod:`fenics_filament.static`, here for a problem with the coupling attached).
     """
-    result = StaticResult()
     saved = system.w.x.array.copy()
     reached, step = 0.0, 1.0 / params.load_increments
     failures_in_a_row = 0
     while reached < 1.0:
         target = min(1.0, reached + step)
-        system.load_factor.value = target
-        coupling.scale.value = target
+        for factor in factors:
+            factor.value = target
         try:
             result.newton_iterations += solve_checked(problem)
         except NewtonFailure:
@@ -107,7 +133,8 @@ def solve_static_coupled(system, params: Solver, coupling, problem) -> StaticRes
             failures_in_a_row += 1
             result.bisections += 1
             if failures_in_a_row > params.max_bisections:
-                system.load_factor.value = coupling.scale.value = reached
+                for factor in factors:
+                    factor.value = reached
                 raise
             step /= 2
             continue
@@ -117,7 +144,6 @@ def solve_static_coupled(system, params: Solver, coupling, problem) -> StaticRes
         saved[:] = system.w.x.array
         if not np.all(np.isfinite(saved)):
             raise FloatingPointError("static solve produced a non-finite state")
-    return result
 
 
 # ----------------------------------------------------------------- results
@@ -268,9 +294,7 @@ def run_athermal(scene: Scene, out: Path, comm=MPI.COMM_WORLD) -> dict | None:
         if solver is None:
             system = FilamentSystem(scene.filament, scene.supports)
             solver = CoupledStaticSolver(system, field, scene.solver)
-            stats = solver.solve(reset=True)
-        else:
-            stats = solver.solve(field)
+        stats = solver.solve(field)
         results.append(system_result(k, solver, scene, stats, time.perf_counter() - t0))
         if k == 0 and scene.output.xdmf:
             from fenics_filament.potential_output import write_field_outputs
@@ -305,6 +329,7 @@ def run_athermal(scene: Scene, out: Path, comm=MPI.COMM_WORLD) -> dict | None:
                 max(s["solver"]["newton_iterations"] for s in systems)
             ),
         },
+        "prestate_solver": solver.prestate_result.to_dict() if solver else None,
         "systems": systems,
         "wall_time": time.perf_counter() - start,
     }
