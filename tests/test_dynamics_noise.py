@@ -1,0 +1,31 @@
+"""Wiener increments and Brownian-bridge refinement (fenics_filament/noise.py, Eq. (D8))."""
+
+import numpy as np
+
+from fenics_filament.noise import bridge_split, wiener_increment
+
+
+def test_streams_are_keyed_and_reproducible():
+    a = wiener_increment(3, 1, 10, 50, 0.01)
+    assert np.array_equal(a, wiener_increment(3, 1, 10, 50, 0.01))
+    for other in ((4, 1, 10), (3, 2, 10), (3, 1, 11)):
+        assert not np.allclose(a, wiener_increment(*other, 50, 0.01))
+
+
+def test_bridge_halves_sum_and_have_the_right_law():
+    """ΔW1 + ΔW2 = ΔW exactly; ΔW1, ΔW2 ~ N(0, h/2) and uncorrelated (sample of 2e5)."""
+    h, n = 0.02, 200_000
+    dW = wiener_increment(0, 0, 0, n, h)
+    first, second = bridge_split(dW, h, 0, 0, 0, ())
+    assert np.allclose(first + second, dW, rtol=0, atol=1e-15)
+    # Var of a sample variance of N normals: 2σ⁴/N; 5 standard errors.
+    se_var = np.sqrt(2 / n) * h / 2
+    assert abs(np.var(first) - h / 2) < 5 * se_var
+    assert abs(np.var(second) - h / 2) < 5 * se_var
+    assert abs(np.mean(first * second)) < 5 * h / 2 / np.sqrt(n)
+    # Deterministic per path; different paths differ.
+    again, _ = bridge_split(dW, h, 0, 0, 0, ())
+    assert np.array_equal(first, again)
+    deeper, _ = bridge_split(first, h / 2, 0, 0, 0, (0,))
+    other, _ = bridge_split(first, h / 2, 0, 0, 0, (1,))
+    assert not np.allclose(deeper, other)

@@ -1,0 +1,67 @@
+"""T = 0 relaxation to the static equilibrium; recovery of a failed step by substeps."""
+
+import dolfinx_solver  # noqa: F401
+
+import numpy as np
+
+from fenics_filament.beam import FilamentSystem
+from fenics_filament.dynamics import BrownianStepper
+from fenics_filament.noise import wiener_increment
+from fenics_filament.scene import scene_from_mapping
+from fenics_filament.static import solve_static
+
+
+def _scene(temperature, moment=0.0, line_load=(0.0, 0.02), max_iterations=50, dt=2e-3):
+    return scene_from_mapping(
+        {
+            "filament": {"length": 2.0, "elements": 16, "line_load": list(line_load)},
+            "supports": {"right": {"type": "roller", "force": [1.0, 0.0], "moment": moment}},
+            "environment": {"temperature": temperature},
+            "solver": {"max_iterations": max_iterations},
+            "time": {"dt": dt, "steps": 10},
+        }
+    )
+
+
+def test_zero_temperature_relaxes_to_static_equilibrium():
+    scene = _scene(0.0)
+    reference = FilamentSystem(scene.filament, scene.supports)
+    solve_static(reference, scene.solver)
+    system = FilamentSystem(scene.filament, scene.supports)
+    stepper = BrownianStepper(system, scene.environment, scene.drag, scene.time.dt, scene.solver)
+    assert stepper.thermal is None  # nothing thermal is built at T = 0
+    # Slowest mode: λ1 ≈ (κ z1⁴ + τ z1²)/ζ⊥ ≈ 220/s; 200 steps of 2 ms ≈ e^-90.
+    for k in range(200):
+        stepper.step(k, None)
+    scale = np.max(np.abs(reference.w.x.array))
+    assert scale > 1e-3  # a real deflection, not the straight state
+    assert np.max(np.abs(system.w.x.array - reference.w.x.array)) < 1e-8 * scale
+    assert np.allclose(system.excess_length(), reference.excess_length(), rtol=1e-8)
+
+
+def test_failed_step_recovers_by_substeps():
+    """A large moment and Δt = 0.1 s with a 12-iteration cap: step 0 diverges from the
+    straight state; the bridge-refined substeps converge; the trajectory is finite,
+    reproducible and relaxes to the static equilibrium at T = 0."""
+    dt = 0.1
+    for temperature in (293.0, 0.0):
+        scene = _scene(temperature, moment=0.1, line_load=(0, 0), max_iterations=12, dt=dt)
+        runs = []
+        for _ in range(2):
+            system = FilamentSystem(scene.filament, scene.supports)
+            stepper = BrownianStepper(
+                system, scene.environment, scene.drag, dt, scene.solver, seed=1
+            )
+            for k in range(5):
+                dW = wiener_increment(1, 0, k, stepper.size, dt) if temperature else None
+                stepper.step(k, dW)
+            runs.append(system.w.x.array.copy())
+            stats = stepper.statistics
+            assert stats.failed_solves > 0 and stats.refined_steps >= 1 and stats.max_depth >= 1
+            assert stats.steps == 5
+            assert np.all(np.isfinite(system.w.x.array))
+        assert np.array_equal(runs[0], runs[1])
+        if temperature == 0.0:
+            reference = FilamentSystem(scene.filament, scene.supports)
+            solve_static(reference, scene_from_mapping({"solver": {"load_increments": 8}}).solver)
+            assert np.allclose(system.w.x.array, reference.w.x.array, atol=1e-6)
