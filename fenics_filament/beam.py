@@ -121,6 +121,20 @@ class FilamentSystem:
             right, supports.right
         )
 
+        # MIP Newton (forms/reissner.py, elastic_jacobian_mip): the section
+        # forces at the integration point and the state they are linearised at.
+        S = fem.functionspace(msh, ("DG", 0, (2,)))
+        self.section_forces = fem.Function(S, name="section_forces")
+        self._mip_base = fem.Function(self.W)
+        self._mip_step = fem.Function(self.W)
+        u_base, theta_base = self.split(self._mip_base)
+        self._mip_forces = fem.Expression(
+            reissner.linearised_section_forces(
+                u_base, theta_base, self._mip_base, self._mip_step, self.t0, self.EA, self.GAs
+            ),
+            S.element.interpolation_points,
+        )
+
         # Measures.
         self.dx_reduced = ufl.Measure("dx", domain=msh, metadata=REDUCED)
         self.dx_nodal = ufl.Measure("dx", domain=msh, metadata=NODAL)
@@ -202,6 +216,52 @@ class FilamentSystem:
         return reissner.elastic_residual(
             u, theta, v, eta, self.t0, self.EA, self.GAs, self.EI, self.dx_reduced
         )
+
+    def elastic_jacobian(self):
+        """Tangent of :meth:`elastic_residual` for the MIP Newton method.
+
+        Use it with :meth:`attach_section_force_update` on the problem; the
+        converged solution is the same as with UFL's derivative, reached in a
+        fraction of the iterations after large rotation steps.
+        """
+        u, theta = self.split()
+        v, eta = self.test_functions()
+        dw = ufl.TrialFunction(self.W)
+        return reissner.elastic_jacobian_mip(
+            u,
+            theta,
+            v,
+            eta,
+            self.w,
+            dw,
+            self.t0,
+            self.EA,
+            self.GAs,
+            self.EI,
+            self.section_forces,
+            self.dx_reduced,
+        )
+
+    def attach_section_force_update(self, problem) -> None:
+        """Update the MIP section forces at the start of every Newton iteration.
+
+        Registered as the SNES update hook, which PETSc calls with the
+        current iterate before it assembles the Jacobian. Iteration 0 takes
+        the forces of the initial guess; iteration k those of the linearised
+        strains of step k.
+        """
+
+        def update(snes, iteration):
+            x = snes.getSolution().array_r
+            if iteration == 0:
+                self._mip_base.x.array[:] = x
+                self._mip_step.x.array[:] = 0.0
+            else:
+                self._mip_step.x.array[:] = x - self._mip_base.x.array
+            self.section_forces.interpolate(self._mip_forces)
+            self._mip_base.x.array[:] = x
+
+        problem.solver.setUpdate(update)
 
     def end_load_work(self):
         """Virtual work of the end forces and moments, times ``load_factor``.

@@ -19,6 +19,7 @@ from typing import Any
 from fenics_filament.errors import SceneError
 
 SUPPORT_TYPES = ("clamped", "pinned", "roller", "free")
+TANGENTS = ("mip", "consistent")
 
 #: Which of (u_x, u_y, θ) each support type fixes.
 SUPPORT_CONSTRAINTS = {
@@ -217,6 +218,7 @@ class Solver:
     atol: float = 1e-12  # residual norm [pN] that counts as converged
     xtol: float = 1e-12  # Newton step (max norm, µm and rad) that counts as converged
     max_iterations: int = 50
+    tangent: str = "mip"  # Newton tangent: "mip" (independent section forces) or "consistent"
     load_increments: int = 1  # initial number of load increments (static)
     max_bisections: int = 12  # how often an increment may be halved
 
@@ -399,6 +401,7 @@ def scene_from_mapping(data: dict) -> Scene:
             "max_iterations": _positive_integer,
             "load_increments": _positive_integer,
             "max_bisections": _non_negative_integer,
+            "tangent": lambda v, k: _choice(v, k, TANGENTS),
         },
     )
     ensemble = _parse_simple(

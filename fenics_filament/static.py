@@ -19,6 +19,7 @@ times in a row.
 from dataclasses import asdict, dataclass
 
 import numpy as np
+import ufl
 
 from fenics_filament.beam import FilamentSystem
 from fenics_filament.newton import NewtonFailure, nonlinear_problem, solve_checked
@@ -73,29 +74,61 @@ def _ramp(problem, factor, system, params, result) -> None:
             raise FloatingPointError("static solve produced a non-finite state")
 
 
+def static_problem(
+    system: FilamentSystem,
+    params: Solver,
+    name,
+    extra=None,
+    extra_jacobian=None,
+    end_loads=True,
+    body_loads=True,
+):
+    """The nonlinear problem of the static equilibrium.
+
+    The loads are dead, so the tangent is the beam's (``params.tangent``:
+    the MIP tangent :meth:`FilamentSystem.elastic_jacobian`, or UFL's
+    derivative of the residual) plus that of ``extra``:
+    ``extra_jacobian`` when given (for terms whose state dependence UFL
+    cannot see), else UFL's derivative of ``extra``.
+    """
+    F = static_residual(system, extra, end_loads=end_loads, body_loads=body_loads)
+    if params.tangent == "consistent":
+        J = ufl.derivative(system.elastic_residual(), system.w, ufl.TrialFunction(system.W))
+    else:
+        J = system.elastic_jacobian()
+    if extra_jacobian is not None:
+        J = J + extra_jacobian
+    elif extra is not None:
+        J = J + ufl.derivative(extra, system.w, ufl.TrialFunction(system.W))
+    problem = nonlinear_problem(F, system.w, system.bcs, params, name, J=J)
+    if params.tangent == "mip":
+        system.attach_section_force_update(problem)
+    return problem
+
+
 def solve_static(
-    system: FilamentSystem, params: Solver, extra=None, J=None, name: str = "static"
+    system: FilamentSystem,
+    params: Solver,
+    extra=None,
+    extra_jacobian=None,
+    name: str = "static",
 ) -> StaticResult:
     """Solve for equilibrium, starting from the current ``system.w`` (the initial guess).
 
     ``extra`` is a residual term added to the beam's (for example
-    :meth:`PotentialCoupling.residual`), ``J`` the full Jacobian when
+    :meth:`PotentialCoupling.residual`), ``extra_jacobian`` its tangent when
     ``extra`` depends on the state through coefficients UFL cannot
-    differentiate (``None``: UFL's derivative of the residual).
+    differentiate.
     """
     result = StaticResult()
     has_end = system.end_load_work() is not None
     has_body = system.body_load_work() is not None or extra is not None
     if has_end and has_body:
-        # Stage 1: end loads alone (elastic + end loads: UFL's Jacobian is exact).
+        # Stage 1: end loads alone.
         system.body_factor.value = 0.0
-        stage1 = nonlinear_problem(
-            static_residual(system, body_loads=False), system.w, system.bcs, params, name
-        )
+        stage1 = static_problem(system, params, name, body_loads=False)
         _ramp(stage1, system.load_factor, system, params, result)
-    problem = nonlinear_problem(
-        static_residual(system, extra), system.w, system.bcs, params, name, J=J
-    )
+    problem = static_problem(system, params, name, extra, extra_jacobian)
     if has_body:
         system.load_factor.value = 1.0
         _ramp(problem, system.body_factor, system, params, result)

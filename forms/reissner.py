@@ -105,3 +105,55 @@ def end_load_work(end_load, v, eta, ds_end):
 def line_load_work(line_load, v, dx):
     r"""Virtual work :math:`\int \mathbf q\cdot\delta\mathbf r\,ds` of a dead line load."""
     return ufl.dot(line_load, v) * dx
+
+
+def elastic_jacobian_mip(u, theta, v, eta, w, dw, t0, EA, GAs, EI, section_forces, dx):
+    r"""Tangent of :func:`elastic_residual` with independent section forces (MIP Newton).
+
+    The "mixed integration point" Newton method (Magisano, Leonetti & Garcea,
+    2017) treats the axial and shear forces :math:`(N, Q)` at the
+    integration point as independent unknowns during the iterations and
+    condenses them out element by element. The residual is unchanged (so is
+    the converged solution); only the tangent differs from UFL's derivative:
+    its geometric part uses ``section_forces`` :math:`(N_k, Q_k)`, updated
+    after every Newton step from the *linearised* strains,
+    :math:`N_{k+1} = EA\,(\Gamma_1 + d\Gamma_1[\Delta w])`, instead of
+    :math:`EA\,\Gamma_1(w_{k+1})`. For an almost inextensible beam this avoids
+    the huge spurious axial forces that the nonlinearity of
+    :math:`\Gamma_1` throws up after a large rotation step:
+
+    .. math::
+        J = \int \big(EA\,d\Gamma_1\,\delta\Gamma_1 + GA_s\,d\Gamma_2\,\delta\Gamma_2
+        + EI\,dK\,\delta K + N_k\,d\delta\Gamma_1 + Q_k\,d\delta\Gamma_2\big)\,ds .
+
+    ``w`` is the state the strains depend on and ``dw`` the trial function.
+    """
+    dr_ds = t0 + reference_tangent_derivative(u, t0)
+    t1, t2 = director_frame(theta)
+    axial, shear, curvature = material_strains(u, theta, t0)
+    dv_ds = reference_tangent_derivative(v, t0)
+    d_axial = ufl.dot(dv_ds, t1) + eta * ufl.dot(dr_ds, t2)
+    d_shear = ufl.dot(dv_ds, t2) - eta * ufl.dot(dr_ds, t1)
+    d_curvature = reference_tangent_derivative(eta, t0)
+
+    def lin(expr):
+        return ufl.derivative(expr, w, dw)
+
+    material = EA * lin(axial) * d_axial + GAs * lin(shear) * d_shear
+    material += EI * lin(curvature) * d_curvature
+    geometric = section_forces[0] * lin(d_axial) + section_forces[1] * lin(d_shear)
+    return (material + geometric) * dx
+
+
+def linearised_section_forces(u, theta, w, dw, t0, EA, GAs):
+    r"""Section forces :math:`C\,(\Gamma + d\Gamma[\Delta w])` from the linearised strains.
+
+    With ``dw`` a zero function this is just :math:`(EA\,\Gamma_1, GA_s\,\Gamma_2)`.
+    """
+    axial, shear, _ = material_strains(u, theta, t0)
+    return ufl.as_vector(
+        (
+            EA * (axial + ufl.derivative(axial, w, dw)),
+            GAs * (shear + ufl.derivative(shear, w, dw)),
+        )
+    )

@@ -139,3 +139,25 @@ def test_euler_buckling_at_critical_load(ratio):
         assert deflection < 1e-8 * L
     else:
         assert deflection == pytest.approx(expected, rel=0.02)
+
+
+def test_mip_newton_reaches_the_same_equilibrium_in_fewer_iterations():
+    """The MIP tangent changes the iteration, not the discrete equations."""
+    moment = 2 * np.pi * EI / L
+    states, iterations = {}, {}
+    for tangent in ("consistent", "mip"):
+        scene = scene_from_mapping(
+            {
+                "filament": {"elements": 100},
+                "supports": {
+                    "left": {"type": "clamped"},
+                    "right": {"type": "free", "moment": moment},
+                },
+                "solver": {"load_increments": 8, "tangent": tangent},
+            }
+        )
+        system = FilamentSystem(scene.filament, scene.supports)
+        iterations[tangent] = solve_static(system, scene.solver).newton_iterations
+        states[tangent] = system.w.x.array.copy()
+    assert np.max(np.abs(states["mip"] - states["consistent"])) < 1e-12
+    assert iterations["mip"] < iterations["consistent"] / 3
