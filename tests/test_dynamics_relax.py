@@ -65,3 +65,43 @@ def test_failed_step_recovers_by_substeps():
             reference = FilamentSystem(scene.filament, scene.supports)
             solve_static(reference, scene_from_mapping({"solver": {"load_increments": 8}}).solver)
             assert np.allclose(system.w.x.array, reference.w.x.array, atol=1e-6)
+
+
+def test_zero_temperature_in_a_potential_relaxes_to_the_athermal_equilibrium():
+    """With the potential coupled (realisation k as in athermal.py), T = 0 dynamics
+    ends in the static equilibrium of the athermal solver (weak field: one minimum)."""
+    from fenics_filament.athermal import CoupledStaticSolver
+    from fenics_filament.potential_coupling import PotentialCoupling
+    from fenics_filament.potentials import sample_field
+
+    scene = scene_from_mapping(
+        {
+            "filament": {"length": 2.0, "elements": 16},
+            "supports": {"right": {"type": "roller", "force": [1.0, 0.0]}},
+            "environment": {"temperature": 0.0},
+            "potential": {
+                "kind": "exponential",
+                "amplitude": 0.05,
+                "correlation_length": 1.6,
+                "box": [4.0, 4.0],
+                "modes": [8, 8],
+                "boundary": "periodic",
+                "origin": [-1.0, -2.0],
+                "seed": 5,
+            },
+            "time": {"dt": 2e-3, "steps": 10},
+        }
+    )
+    field = sample_field(scene.potential, 1)
+    reference = FilamentSystem(scene.filament, scene.supports)
+    CoupledStaticSolver(reference, field, scene.solver).solve(field)
+    system = FilamentSystem(scene.filament, scene.supports)
+    coupling = PotentialCoupling(system, field)
+    stepper = BrownianStepper(
+        system, scene.environment, scene.drag, 2e-3, scene.solver, coupling=coupling
+    )
+    for k in range(200):
+        stepper.step(k, None)
+    scale = np.max(np.abs(reference.w.x.array[stepper.uy]))
+    assert scale > 1e-5
+    assert np.max(np.abs(system.w.x.array - reference.w.x.array)) < 1e-6 * scale
