@@ -141,13 +141,22 @@ class BrownianStepper:
         if self.kT > 0:
             self.thermal = fem.Function(W, name="thermal_load")
             F = F - brownian.thermal_work(self.thermal, v, eta, dx)
-        J = ufl.derivative(F, system.w)
+        # Tangent: the drag's (exact; θ_n is data) plus the beam's, either the MIP
+        # tangent of the foundation (section forces updated per iteration, far
+        # fewer iterations after large rotation increments) or UFL's derivative.
+        self.tangent = getattr(params, "tangent", "consistent")
+        if self.tangent == "mip":
+            J = system.elastic_jacobian() + ufl.derivative(self.drag_form, system.w)
+        else:
+            J = ufl.derivative(F, system.w)
         self.coupling = coupling
         if coupling is not None:
             F = F + coupling.residual()
             J = J + coupling.jacobian()
         self.F = F
         self.problem = nonlinear_problem(F, system.w, system.bcs, params, name, J=J)
+        if self.tangent == "mip":
+            system.attach_section_force_update(self.problem)
         if coupling is not None:
             from fenics_filament.potential_coupling import attach_coupling
 

@@ -11,13 +11,15 @@ from fenics_filament.scene import scene_from_mapping
 from fenics_filament.static import solve_static
 
 
-def _scene(temperature, moment=0.0, line_load=(0.0, 0.02), max_iterations=50, dt=2e-3):
+def _scene(
+    temperature, moment=0.0, line_load=(0.0, 0.02), max_iterations=50, dt=2e-3, tangent="mip"
+):
     return scene_from_mapping(
         {
             "filament": {"length": 2.0, "elements": 16, "line_load": list(line_load)},
             "supports": {"right": {"type": "roller", "force": [1.0, 0.0], "moment": moment}},
             "environment": {"temperature": temperature},
-            "solver": {"max_iterations": max_iterations},
+            "solver": {"max_iterations": max_iterations, "tangent": tangent},
             "time": {"dt": dt, "steps": 10},
         }
     )
@@ -40,12 +42,20 @@ def test_zero_temperature_relaxes_to_static_equilibrium():
 
 
 def test_failed_step_recovers_by_substeps():
-    """A large moment and Δt = 0.1 s with a 12-iteration cap: step 0 diverges from the
-    straight state; the bridge-refined substeps converge; the trajectory is finite,
-    reproducible and relaxes to the static equilibrium at T = 0."""
+    """A large moment and Δt = 0.1 s with a 12-iteration cap and the consistent tangent:
+    step 0 diverges from the straight state; the bridge-refined substeps converge; the
+    trajectory is finite, reproducible and relaxes to the static equilibrium at T = 0.
+    (The MIP tangent converges on this step without help.)"""
     dt = 0.1
     for temperature in (293.0, 0.0):
-        scene = _scene(temperature, moment=0.1, line_load=(0, 0), max_iterations=12, dt=dt)
+        scene = _scene(
+            temperature,
+            moment=0.1,
+            line_load=(0, 0),
+            max_iterations=12,
+            dt=dt,
+            tangent="consistent",
+        )
         runs = []
         for _ in range(2):
             system = FilamentSystem(scene.filament, scene.supports)
