@@ -30,20 +30,17 @@ so the summary does not depend on the number of ranks.
 """
 
 import time
-from dataclasses import replace
 from pathlib import Path
 
 from mpi4py import MPI
 
 import numpy as np
-import ufl
 
 from fenics_filament.beam import FilamentSystem
-from fenics_filament.newton import NewtonFailure, nonlinear_problem, solve_checked
 from fenics_filament.potential_coupling import PotentialCoupling, attach_coupling
 from fenics_filament.potentials import RandomField, sample_field
 from fenics_filament.scene import Scene, Solver
-from fenics_filament.static import StaticResult, static_residual
+from fenics_filament.static import StaticResult, StaticSolver
 from fenics_filament.theory import ensemble as theory_ensemble
 from fenics_filament.theory import strong_tension
 
@@ -55,126 +52,56 @@ THEORY_MODES = 256
 class CoupledStaticSolver:
     """Newton solver for the static equilibrium of ``system`` in a potential.
 
-    Two stages, as in :func:`fenics_filament.static.solve_static`: (1) the end
-    loads alone (elastic + end loads, UFL's exact Jacobian) ramped by
-    ``system.load_factor``, so that the tension is in the tangent stiffness
-    before any transverse load acts; (2) the potential, ramped by
+    A :class:`fenics_filament.static.StaticSolver` with the potential as its
+    extra term: (1) the end loads alone, so that the tension is in the
+    tangent before any transverse load acts (solved once: the same straight,
+    tensioned state for every realisation); (2) the potential, ramped by
     ``coupling.scale`` from 0 to 1, with the Hessian term in the Jacobian and
     the coupling attached to the SNES (:func:`attach_coupling`).
 
-    Built once per rank and reused for every realisation: the forms are compiled
-    once, and stage 1 (the same straight, tensioned state for every realisation)
-    is solved once; :meth:`solve` restarts stage 2 from it. ``history`` holds the
-    SNES residual norms of the last stage-2 solve, one list per increment.
+    Built once per rank and reused for every realisation (the forms compile
+    once). ``history`` holds the SNES residual norms of the last solve, one
+    list per increment.
     """
 
     def __init__(self, system: FilamentSystem, field: RandomField, params: Solver, name="athermal"):
         self.system = system
-        self.params = params
         self.coupling = PotentialCoupling(system, field)
-        F = static_residual(system, self.coupling.residual())
-        J = ufl.derivative(F, system.w, ufl.TrialFunction(system.W)) + self.coupling.jacobian()
-        self.problem = nonlinear_problem(F, system.w, system.bcs, params, name, J=J)
-        attach_coupling(self.problem, self.coupling)
         self.history: list[list[float]] = []
-        self.problem.solver.setMonitor(self._monitor)
-        self._prestate = None
-        self.prestate_result = StaticResult()
+
+        def configure(problem):
+            attach_coupling(problem, self.coupling)
+            problem.solver.setMonitor(self._monitor)
+
+        self.static = StaticSolver(
+            system,
+            params,
+            extra=self.coupling.residual(),
+            extra_jacobian=self.coupling.jacobian(),
+            extra_scale=self.coupling.scale,
+            configure=configure,
+            name=name,
+        )
+        system.w.x.array[:] = 0.0
+
+    @property
+    def prestate_result(self) -> StaticResult:
+        return self.static.prestate_result
 
     def _monitor(self, snes, iteration, norm):
         if iteration == 0:
             self.history.append([])
         self.history[-1].append(float(norm))
 
-    def prestate(self) -> np.ndarray:
-        """Stage 1: the equilibrium under the end loads alone (computed once)."""
-        if self._prestate is None:
-            system = self.system
-            system.w.x.array[:] = 0.0
-            if system.end_load_work() is not None:
-                stage1 = nonlinear_problem(
-                    static_residual(system), system.w, system.bcs, self.params, "athermal_ends"
-                )
-                ramp(stage1, [system.load_factor], system, self.params, self.prestate_result)
-            self._prestate = system.w.x.array.copy()
-        return self._prestate
-
     def solve(self, field: RandomField | None = None) -> StaticResult:
         """Equilibrium in ``field`` (default: the current one), from the stage-1 state."""
-        start = self.prestate()
-        self.system.load_factor.value = 1.0
-        self.system.w.x.array[:] = start
         if field is not None:
             self.coupling.set_field(field)
         self.history = []
-        result = StaticResult()
-        ramp(self.problem, [self.coupling.scale], self.system, self.params, result)
-        return result
-
-
-def ramp(problem, factors, system, params: Solver, result: StaticResult) -> None:
-    """Raise the Constants ``factors`` together from 0 to 1 in adaptive increments.
-
-    ``params.load_increments`` steps; a failed increment is undone and halved,
-    up to ``params.max_bisections`` times in a row (the loop of
-    :mod:`fenics_filament.static`, here for a problem with the coupling attached).
-    """
-    saved = system.w.x.array.copy()
-    reached, step = 0.0, 1.0 / params.load_increments
-    failures_in_a_row = 0
-    while reached < 1.0:
-        target = min(1.0, reached + step)
-        for factor in factors:
-            factor.value = target
-        try:
-            result.newton_iterations += solve_checked(problem)
-        except NewtonFailure:
-            system.w.x.array[:] = saved
-            failures_in_a_row += 1
-            result.bisections += 1
-            if failures_in_a_row > params.max_bisections:
-                for factor in factors:
-                    factor.value = reached
-                raise
-            step /= 2
-            continue
-        failures_in_a_row = 0
-        reached = target
-        result.increments += 1
-        saved[:] = system.w.x.array
-        if not np.all(np.isfinite(saved)):
-            raise FloatingPointError("static solve produced a non-finite state")
+        return self.static.solve()
 
 
 # ----------------------------------------------------------------- results
-
-
-def filament_nodes(coupling: PotentialCoupling) -> list[np.ndarray]:
-    """Node indices of each filament (ordered by y), each sorted along x."""
-    f = coupling.system.filament
-    ref = coupling.positions(np.zeros_like(coupling.system.w.x.array))
-    index = np.rint((ref[:, 1] - f.origin[1]) / f.spacing).astype(int) if f.count > 1 else None
-    out = []
-    for i in range(f.count):
-        nodes = np.flatnonzero(index == i) if index is not None else np.arange(ref.shape[0])
-        out.append(nodes[np.argsort(ref[nodes, 0])])
-    return out
-
-
-def centrelines(coupling: PotentialCoupling) -> list[np.ndarray]:
-    """Deformed centreline (nodal polygon, (n+1, 2)) of each filament."""
-    r = coupling.positions(coupling.system.w.x.array)
-    return [r[nodes] for nodes in filament_nodes(coupling)]
-
-
-def geometric_excess_length(line: np.ndarray) -> float:
-    """Contour length minus end-to-end projection on x of a polygon, without cancellation.
-
-    Per segment |d| − d_x = d_y² / (|d| + d_x).
-    """
-    d = np.diff(line, axis=0)
-    length = np.hypot(d[:, 0], d[:, 1])
-    return float(np.sum(d[:, 1] ** 2 / (length + d[:, 0])))
 
 
 def convention(params, line_y: float) -> str:
@@ -259,9 +186,8 @@ def system_result(k: int, solver: CoupledStaticSolver, scene: Scene, stats, wall
     filaments = filament_results(system)
     tau = tension(scene)
     lines = filament_lines(scene)
-    for fil, line, y in zip(filaments, centrelines(coupling), lines, strict=True):
+    for fil, y in zip(filaments, lines, strict=True):
         fil["line_y"] = y
-        fil["excess_length_geometric"] = geometric_excess_length(line)
         if tau is not None and tau >= 0:
             fn = theory_ensemble.force_modes(
                 coupling.field, scene.filament.length, THEORY_MODES, y, scene.filament.origin[0]
@@ -338,8 +264,3 @@ def run_athermal(scene: Scene, out: Path, comm=MPI.COMM_WORLD) -> dict | None:
         e = summary["ensemble"]
         summary["ensemble"]["deviation_from_theory_in_se"] = (e["mean"] - t) / e["standard_error"]
     return summary
-
-
-def scene_with(scene: Scene, **sections) -> Scene:
-    """A copy of ``scene`` with some sections replaced (helper for demos and tests)."""
-    return replace(scene, **sections)

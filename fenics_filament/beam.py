@@ -325,6 +325,34 @@ class FilamentSystem:
         s = X[mine, 0] - self.filament.origin[0]
         return s, X[mine] + values[:, :2], values[:, 2]
 
+    def centrelines(self) -> list[np.ndarray]:
+        """Current centreline (nodal polygon, (n+1, 2)) of each filament, ordered by y."""
+        return [self.centreline(i)[1] for i in range(self.filament.count)]
+
+    def reference_centrelines(self) -> list[np.ndarray]:
+        """Straight reference centreline of each filament."""
+        out = []
+        for i in range(self.filament.count):
+            s, _, _ = self.centreline(i)
+            y = self.filament.origin[1] + i * self.filament.spacing
+            out.append(np.column_stack([self.filament.origin[0] + s, np.full_like(s, y)]))
+        return out
+
+    def geometric_excess_length(self) -> np.ndarray:
+        """Contour length minus end-to-end x projection of each filament's polygon.
+
+        The ΔL of the inextensible theory (Eq. contour-length): unlike
+        :meth:`excess_length` it leaves out the axial stretch (−τL0/EA under a
+        tension τ, 1.2e-7 µm for the paper's filament at τ = 0.006 pN). Per
+        segment |d| − d_x = d_y² / (|d| + d_x), free of cancellation.
+        """
+        out = []
+        for line in self.centrelines():
+            d = np.diff(line, axis=0)
+            length = np.hypot(d[:, 0], d[:, 1])
+            out.append(np.sum(d[:, 1] ** 2 / (length + d[:, 0])))
+        return np.array(out)
+
     def output_functions(self):
         """Displacement (vector P1) and rotation (P1) Functions for XDMF."""
         u = fem.Function(self.V_u, name="displacement")

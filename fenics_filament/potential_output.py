@@ -88,16 +88,11 @@ def plot_field(field, lines, path: str | Path, reference=None, title: str = "") 
 
 def write_field_outputs(coupling, out: str | Path) -> dict:
     """field.xdmf, beam.xdmf and field.png for the coupling's system and field."""
-    from fenics_filament.athermal import centrelines
-
     out = Path(out)
     write_field_xdmf(coupling.field, out / "field.xdmf")
     with BeamWriter(coupling.system, out / "beam.xdmf") as writer:
         writer.write(0.0)
-    lines = centrelines(coupling)
-    saved = coupling.system.w.x.array.copy()
-    coupling.system.w.x.array[:] = 0.0
-    reference = centrelines(coupling)
-    coupling.system.w.x.array[:] = saved
+    lines = coupling.system.centrelines()
+    reference = coupling.system.reference_centrelines()
     factor = plot_field(coupling.field, lines, out / "field.png", reference)
     return {"xdmf": ["field.xdmf", "beam.xdmf"], "png": "field.png", "magnification": factor}

@@ -19,16 +19,23 @@ from fenics_filament.static import solve_static
 
 
 def filament_results(system: FilamentSystem) -> list[dict]:
-    """Per filament: right-end displacement, rotation, excess length."""
+    """Per filament: right-end displacement, rotation, excess lengths.
+
+    ``excess_length`` is SPEC.md's ΔL = −(u_x(L0) − u_x(0)), which includes
+    the axial stretch; ``excess_length_geometric`` the contour length minus
+    the end-to-end projection (the inextensible theory's ΔL).
+    """
     right = system.end_state(system.right_ends)
     excess = system.excess_length()
+    geometric = system.geometric_excess_length()
     return [
         {
             "right_end_displacement": [float(ux), float(uy)],
             "right_end_rotation": float(th),
             "excess_length": float(dl),
+            "excess_length_geometric": float(dg),
         }
-        for (ux, uy, th), dl in zip(right, excess, strict=True)
+        for (ux, uy, th), dl, dg in zip(right, excess, geometric, strict=True)
     ]
 
 

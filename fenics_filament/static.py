@@ -47,14 +47,19 @@ def static_residual(system: FilamentSystem, extra=None, end_loads=True, body_loa
     return F
 
 
-def _ramp(problem, factor, system, params, result) -> None:
-    """Raise the Constant ``factor`` from 0 to 1 in adaptive increments."""
+def ramp(problem, factors, system: FilamentSystem, params: Solver, result: StaticResult) -> None:
+    """Raise the Constants ``factors`` together from 0 to 1 in adaptive increments.
+
+    ``params.load_increments`` steps; a failed increment is undone and halved,
+    up to ``params.max_bisections`` times in a row.
+    """
     saved = system.w.x.array.copy()
     reached, step = 0.0, 1.0 / params.load_increments
     failures_in_a_row = 0
     while reached < 1.0:
         target = min(1.0, reached + step)
-        factor.value = target
+        for factor in factors:
+            factor.value = target
         try:
             result.newton_iterations += solve_checked(problem)
         except NewtonFailure:
@@ -62,7 +67,8 @@ def _ramp(problem, factor, system, params, result) -> None:
             failures_in_a_row += 1
             result.bisections += 1
             if failures_in_a_row > params.max_bisections:
-                factor.value = reached
+                for factor in factors:
+                    factor.value = reached
                 raise
             step /= 2
             continue
@@ -87,9 +93,9 @@ def static_problem(
 
     The loads are dead, so the tangent is the beam's (``params.tangent``:
     the MIP tangent :meth:`FilamentSystem.elastic_jacobian`, or UFL's
-    derivative of the residual) plus that of ``extra``:
-    ``extra_jacobian`` when given (for terms whose state dependence UFL
-    cannot see), else UFL's derivative of ``extra``.
+    derivative of the residual) plus that of ``extra``: ``extra_jacobian``
+    when given (for terms whose state dependence UFL cannot see), else UFL's
+    derivative of ``extra``.
     """
     F = static_residual(system, extra, end_loads=end_loads, body_loads=body_loads)
     if params.tangent == "consistent":
@@ -106,6 +112,72 @@ def static_problem(
     return problem
 
 
+class StaticSolver:
+    """Static equilibrium of ``system``, compiled once, solvable many times.
+
+    ``extra``/``extra_jacobian``: an additional residual term and its tangent
+    (e.g. a potential); ``extra_scale``: a Constant that multiplies ``extra``
+    and is ramped with the body loads (None: ``extra`` acts at full strength);
+    ``configure(problem)``: called once on the stage-2 problem (e.g. to attach
+    a potential coupling to its SNES).
+
+    Every :meth:`solve` starts from the same state: the equilibrium under the
+    end loads alone (stage 1, computed once from the state ``system.w`` holds
+    at the first solve), or that initial state itself when there is no
+    stage 1. So repeated solves (one per potential realisation, say) do not
+    depend on each other.
+    """
+
+    def __init__(
+        self,
+        system: FilamentSystem,
+        params: Solver,
+        extra=None,
+        extra_jacobian=None,
+        extra_scale=None,
+        configure=None,
+        name: str = "static",
+    ):
+        self.system = system
+        self.params = params
+        has_end = system.end_load_work() is not None
+        has_body = system.body_load_work() is not None or extra is not None
+        self.stage1 = (
+            static_problem(system, params, f"{name}_ends", body_loads=False)
+            if has_end and has_body
+            else None
+        )
+        self.problem = static_problem(system, params, name, extra, extra_jacobian)
+        if configure is not None:
+            configure(self.problem)
+        if has_body:
+            self.factors = [system.body_factor] + ([extra_scale] if extra_scale is not None else [])
+        else:
+            self.factors = [system.load_factor]
+        self.prestate_result = StaticResult()
+        self._prestate = None
+
+    def prestate(self) -> np.ndarray:
+        """The state every solve starts from (stage 1 solved on first use)."""
+        if self._prestate is None:
+            system = self.system
+            if self.stage1 is not None:
+                system.body_factor.value = 0.0
+                ramp(self.stage1, [system.load_factor], system, self.params, self.prestate_result)
+            self._prestate = system.w.x.array.copy()
+        return self._prestate
+
+    def solve(self) -> StaticResult:
+        """Ramp the loads of stage 2 from the prestate; return the statistics."""
+        start = self.prestate()
+        self.system.w.x.array[:] = start
+        if self.stage1 is not None:
+            self.system.load_factor.value = 1.0
+        result = StaticResult()
+        ramp(self.problem, self.factors, self.system, self.params, result)
+        return result
+
+
 def solve_static(
     system: FilamentSystem,
     params: Solver,
@@ -113,25 +185,13 @@ def solve_static(
     extra_jacobian=None,
     name: str = "static",
 ) -> StaticResult:
-    """Solve for equilibrium, starting from the current ``system.w`` (the initial guess).
+    """Solve for equilibrium once, starting from the current ``system.w`` (the initial guess).
 
-    ``extra`` is a residual term added to the beam's (for example
-    :meth:`PotentialCoupling.residual`), ``extra_jacobian`` its tangent when
-    ``extra`` depends on the state through coefficients UFL cannot
-    differentiate.
+    See :class:`StaticSolver`; the statistics include both stages.
     """
-    result = StaticResult()
-    has_end = system.end_load_work() is not None
-    has_body = system.body_load_work() is not None or extra is not None
-    if has_end and has_body:
-        # Stage 1: end loads alone.
-        system.body_factor.value = 0.0
-        stage1 = static_problem(system, params, name, body_loads=False)
-        _ramp(stage1, system.load_factor, system, params, result)
-    problem = static_problem(system, params, name, extra, extra_jacobian)
-    if has_body:
-        system.load_factor.value = 1.0
-        _ramp(problem, system.body_factor, system, params, result)
-    else:
-        _ramp(problem, system.load_factor, system, params, result)
+    solver = StaticSolver(system, params, extra, extra_jacobian, name=name)
+    solver.prestate()
+    result = solver.solve()
+    for field in ("increments", "bisections", "newton_iterations"):
+        setattr(result, field, getattr(result, field) + getattr(solver.prestate_result, field))
     return result

@@ -13,16 +13,14 @@ from petsc4py import PETSc
 import dolfinx.fem.petsc
 import numpy as np
 import pytest
-import ufl
 from dolfinx import fem
 
-from fenics_filament.athermal import CoupledStaticSolver, centrelines, geometric_excess_length
+from fenics_filament.athermal import CoupledStaticSolver
 from fenics_filament.beam import FilamentSystem
-from fenics_filament.newton import nonlinear_problem
 from fenics_filament.potential_coupling import PotentialCoupling, attach_coupling
 from fenics_filament.potentials import PotentialParameters, sample_field
 from fenics_filament.scene import Filament, Solver, Support, Supports
-from fenics_filament.static import static_residual
+from fenics_filament.static import StaticSolver, static_residual
 from fenics_filament.theory.ensemble import force_modes, linear_response_excess_length
 
 V0_PAPER = 1.0 / 256**2  # pN
@@ -102,22 +100,26 @@ def test_force_and_hessian_are_derivatives():
 
 def _solve_with_steps(system, field, with_hessian):
     params = Solver(max_iterations=100)
-    if with_hessian:
-        solver = CoupledStaticSolver(system, field, params)
-        problem = solver.problem
-    else:  # Jacobian without the potential's Hessian
-        solver = CoupledStaticSolver(system, field, params)
-        F = static_residual(system, solver.coupling.residual())
-        J = ufl.derivative(F, system.w, ufl.TrialFunction(system.W))
-        problem = solver.problem = nonlinear_problem(F, system.w, system.bcs, params, "nohess", J=J)
-        attach_coupling(problem, solver.coupling)
+    coupling = PotentialCoupling(system, field)
     steps = []
 
     def monitor(snes, iteration, norm):
         if iteration > 0:
             steps.append(snes.getSolutionUpdate().norm(PETSc.NormType.INFINITY))
 
-    problem.solver.setMonitor(monitor)
+    def configure(problem):
+        attach_coupling(problem, coupling)
+        problem.solver.setMonitor(monitor)
+
+    solver = StaticSolver(
+        system,
+        params,
+        extra=coupling.residual(),
+        # None: UFL's derivative of the term, blind to the Hessian of V
+        extra_jacobian=coupling.jacobian() if with_hessian else None,
+        extra_scale=coupling.scale,
+        configure=configure,
+    )
     result = solver.solve()
     return result.newton_iterations, steps
 
@@ -160,7 +162,7 @@ def test_single_realisation_matches_linear_response(tau, kappa):
         system = FilamentSystem(filament(elements, kappa), supports(tau))
         solver = CoupledStaticSolver(system, field, Solver())
         solver.solve()
-        dl = geometric_excess_length(centrelines(solver.coupling)[0])
+        dl = system.geometric_excess_length()[0]
         errors.append(abs(dl / expected - 1))
     assert errors[-1] < 3e-4, errors
     assert all(a > b for a, b in zip(errors, errors[1:], strict=False)), errors
@@ -169,7 +171,6 @@ def test_single_realisation_matches_linear_response(tau, kappa):
 
 def test_coupling_absent_without_potential():
     """A scene without a potential never builds a potential term (run_static path)."""
-    from fenics_filament.static import static_residual
 
     system = FilamentSystem(filament(4), supports(0.006))
     F = static_residual(system)
