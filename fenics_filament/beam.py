@@ -156,10 +156,8 @@ class FilamentSystem:
         # Output spaces (vector displacement, scalar rotation) and their node maps.
         self.V_u = fem.functionspace(msh, ("Lagrange", 1, (2,)))
         self.V_theta = fem.functionspace(msh, ("Lagrange", 1))
-        self._u_nodes = _match_nodes(self.node_coordinates, self.V_u.tabulate_dof_coordinates())
-        self._theta_nodes = _match_nodes(
-            self.node_coordinates, self.V_theta.tabulate_dof_coordinates()
-        )
+        self._u_nodes = self.nodes_of(self.V_u)
+        self._theta_nodes = self.nodes_of(self.V_theta)
 
     # -- set-up helpers ------------------------------------------------------
 
@@ -196,6 +194,23 @@ class FilamentSystem:
                 dofs = fem.locate_dofs_topological(self.W.sub(i), 0, vertices)
                 bcs.append(fem.dirichletbc(default_scalar_type(0.0), dofs, self.W.sub(i)))
         return bcs
+
+    def nodes_of(self, space: fem.FunctionSpace) -> np.ndarray:
+        """For each dof block of a P1 ``space`` on this mesh, its node index.
+
+        ``f.x.array.reshape(-1, bs)[b]`` holds the value at node
+        ``nodes_of(space)[b]``, where nodes are numbered as :attr:`node_dofs`.
+        Found by matching coordinates, so no numbering is assumed to agree.
+        """
+        return _match_nodes(self.node_coordinates, space.tabulate_dof_coordinates())
+
+    def nodal_positions(self, x=None) -> np.ndarray:
+        """Current positions X + u of all nodes (numbered as :attr:`node_dofs`), (N, 2).
+
+        ``x``: a W dof array (default: the state ``w``).
+        """
+        x = self.w.x.array if x is None else x
+        return self.node_coordinates + x[self.node_dofs[:, :2]]
 
     # -- form pieces ---------------------------------------------------------
 

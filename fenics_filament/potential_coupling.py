@@ -24,9 +24,9 @@ SNES evaluates the Jacobian at the point of the last residual evaluation, so
 the Hessian is always the one of the current iterate (the Jacobian callback
 checks it anyway).
 
-Node ↔ dof maps are built from the collapsed component spaces
-(``W.sub(i).collapse()``) and the cell dof lists: nothing assumes an
-interleaved layout. The system's mesh lives on one process (``COMM_SELF``,
+Node ↔ dof maps come from :class:`FilamentSystem` (``node_dofs`` from the
+collapsed component spaces, ``nodes_of`` by coordinates): nothing assumes an
+interleaved layout of W. The system's mesh lives on one process (``COMM_SELF``,
 see :mod:`fenics_filament.beam`).
 """
 
@@ -40,29 +40,6 @@ from dolfinx import default_scalar_type, fem
 from fenics_filament.beam import FilamentSystem
 from fenics_filament.forms import potential as potential_forms
 from fenics_filament.potentials import RandomField
-
-
-def _collapse(sub: fem.FunctionSpace):
-    """``sub.collapse()`` as (space, map into the parent's dof array)."""
-    space, parent = sub.collapse()
-    if isinstance(parent, list | tuple):  # 0.11 returns [map]
-        (parent,) = parent
-    return space, np.asarray(parent)
-
-
-def _node_dofs(space: fem.FunctionSpace, reference: fem.FunctionSpace) -> np.ndarray:
-    """Index into ``space``'s dof array for each node (= dof of the scalar ``reference``).
-
-    ``space`` is a scalar collapsed space on the same mesh and element as
-    ``reference``; the correspondence goes through the cell dof lists, so no
-    numbering is assumed to agree.
-    """
-    ref = reference.dofmap.list
-    own = space.dofmap.list
-    out = np.full(reference.dofmap.index_map.size_local + reference.dofmap.index_map.num_ghosts, -1)
-    out[ref.ravel()] = own.ravel()
-    assert np.all(out >= 0)
-    return out
 
 
 class PotentialCoupling:
@@ -86,22 +63,10 @@ class PotentialCoupling:
         self.grad_V = fem.Function(fem.functionspace(msh, ("Lagrange", 1, (2,))), name="grad_V")
         self.hess_V = fem.Function(fem.functionspace(msh, ("Lagrange", 1, (2, 2))), name="hess_V")
 
-        # Nodes are the dofs of the collapsed u_x space.
-        S0, map0 = _collapse(W.sub(0))
-        S1, map1 = _collapse(W.sub(1))
-        self._reference = S0.tabulate_dof_coordinates()[:, :2].copy()
-        self._ux = map0
-        self._uy = map1[_node_dofs(S1, S0)]
-        self._v = _node_dofs(self.V.function_space, S0)
-        G, H = self.grad_V.function_space, self.hess_V.function_space
-        self._g = []
-        for i in range(2):
-            Gi, gmap = _collapse(G.sub(i))
-            self._g.append(gmap[_node_dofs(Gi, S0)])
-        self._h = []  # row-major (0,0), (0,1), (1,0), (1,1)
-        for k in range(4):
-            Hk, hmap = _collapse(H.sub(k))
-            self._h.append(hmap[_node_dofs(Hk, S0)])
+        # Node of each dof block of the coefficient spaces (system.node_dofs numbering).
+        self._v = system.nodes_of(self.V.function_space)
+        self._g = system.nodes_of(self.grad_V.function_space)
+        self._h = system.nodes_of(self.hess_V.function_space)
         self._last = None  # nodal positions of the last evaluation
         self.evaluations = 0
 
@@ -126,22 +91,16 @@ class PotentialCoupling:
 
     # -- state ---------------------------------------------------------------
 
-    def positions(self, x) -> np.ndarray:
-        """Current nodal positions X + u, shape (nodes, 2), for a W dof array ``x``."""
-        return self._reference + np.column_stack([x[self._ux], x[self._uy]])
-
     def update(self, x) -> None:
         """Refresh V, ∇V, ∇∇V at the nodal positions of ``x`` (PETSc Vec or W dof array)."""
         array = x.array_r if hasattr(x, "array_r") else np.asarray(x)
-        points = self.positions(array)
+        points = self.system.nodal_positions(array)
         if self._last is not None and np.array_equal(points, self._last):
             return
         V, grad, hess = self.field.evaluate(points)
-        self.V.x.array[self._v] = V
-        for i in range(2):
-            self.grad_V.x.array[self._g[i]] = grad[:, i]
-        for k in range(4):
-            self.hess_V.x.array[self._h[k]] = hess[:, k // 2, k % 2]
+        self.V.x.array[:] = V[self._v]
+        self.grad_V.x.array[:] = grad[self._g].ravel()
+        self.hess_V.x.array[:] = hess[self._h].reshape(len(self._h), 4).ravel()
         self._last = points
         self.evaluations += 1
 
