@@ -1,0 +1,103 @@
+# # Brownian dynamics of a semiflexible filament under tension
+#
+# The paper's section VI set-up: a filament in water at 293 K, pinned at the
+# left end, on a roller at the right end where the tension τ pulls; drag along
+# and across the tangent and about the cross-section, thermal forces from a
+# Wiener process with the covariance the fluctuation-dissipation theorem ties to
+# the assembled drag (docs/dynamics.md). Each time step is implicit Euler solved
+# by Newton (PETSc SNES). The excess length ΔL = −u_x(L0) is recorded per
+# filament; its mean after a burn-in is compared with the exact implicit-Euler
+# statistics of the linearised FE chain and with the continuum equipartition
+# result ΔL_T = Σ_n k_BT / (2(κ z_n² + τ)).
+#
+# Small by default (a 5 µm filament, 50 elements, 2 systems of 2 filaments):
+#
+#     .venv/bin/python demos/brownian_filament.py
+#     .venv/bin/mpirun -n 2 .venv/bin/python demos/brownian_filament.py --systems 4
+#
+# The paper's own scene is ``demos/scenes/paper_thermal.toml`` (400 elements,
+# Δt = 0.01 s): ``--scene demos/scenes/paper_thermal.toml``.
+
+import argparse
+from dataclasses import replace
+
+import dolfinx_solver  # noqa: F401  (before dolfinx)
+from mpi4py import MPI
+
+from fenics_filament.beam import FilamentSystem
+from fenics_filament.chain import excess_length_hessian
+from fenics_filament.dynamics import BrownianStepper
+from fenics_filament.run import run_scene
+from fenics_filament.scene import load_scene, scene_from_mapping
+from fenics_filament.static import solve_static
+from fenics_filament.theory import thermal
+
+parser = argparse.ArgumentParser(description=__doc__)
+parser.add_argument("--scene", default=None, help="scene TOML (default: the small one below)")
+parser.add_argument("--systems", type=int, default=2)
+parser.add_argument("--out", default="results/brownian_filament")
+args = parser.parse_args()
+
+# ## The scene
+# Everything is in a scene: here written inline. ``[time]`` makes it a Brownian
+# run; ``[drag]`` could override the slender-cylinder defaults ζ_∥ = 2πη,
+# ζ_⊥ = 4πη, ζ_r = 4πη r².
+
+if args.scene:
+    scene = load_scene(args.scene)
+else:
+    scene = scene_from_mapping(
+        {
+            "filament": {"length": 5.0, "elements": 50, "count": 2, "spacing": 10.0},
+            "supports": {
+                "left": {"type": "pinned"},
+                "right": {"type": "roller", "force": [1.0, 0.0]},
+            },
+            "time": {"dt": 0.002, "steps": 3000, "burn_in": 300},
+            "solver": {"rtol": 1e-6},
+            "ensemble": {"seed": 1},
+            "output": {"xdmf": True},
+        }
+    )
+scene = replace(scene, ensemble=replace(scene.ensemble, systems=args.systems))
+
+# ## The run
+# ``run_scene`` spreads the systems over the MPI ranks, writes the ΔL time
+# series (``timeseries/*.h5``), the final states (``xdmf/``) and
+# ``summary.json``; it can be interrupted (Ctrl-C) and continued with
+# ``fenics-filament run SCENE --out DIR --resume``.
+
+summary = run_scene(scene, args.out, comm=MPI.COMM_WORLD, progress=None)
+
+# ## The reference
+# The exact stationary mean of ΔL for the FE chain linearised about the static
+# state, *with* implicit Euler's finite-Δt bias kT/(λ(1 + λΔt/2)) per mode
+# (theory.thermal.implicit_euler_mean_quadratic), and the continuum
+# equipartition value.
+
+if MPI.COMM_WORLD.rank == 0:
+    system = FilamentSystem(scene.filament, scene.supports)
+    solve_static(system, scene.solver)
+    dl_static = system.excess_length()[0]
+    dt = scene.time.dt
+    stepper = BrownianStepper(system, scene.environment, scene.drag, dt, scene.solver)
+    K, C, free = stepper.linearisation()
+    G = excess_length_hessian(system, free)
+    chain = dl_static + thermal.implicit_euler_mean_quadratic(K, C, G, stepper.kT, dt) / (
+        scene.filament.count
+    )
+    gibbs = dl_static + thermal.chain_gibbs_mean_quadratic(K, G, stepper.kT) / scene.filament.count
+    tau = scene.supports.right.force[0]
+    kappa = scene.filament.bending_stiffness
+    continuum = thermal.thermal_excess_length(scene.filament.length, kappa, tau, stepper.kT)
+    m = summary["excess_length"]
+    print(
+        f"<ΔL> simulated      = {m['mean']:.5e} ± {m['stderr']:.1e} µm ({m['filaments']} filaments)"
+    )
+    print(f"FE chain, implicit Euler at Δt = {dt:g} s: {chain:.5e} µm")
+    print(f"FE chain, Gibbs (Δt → 0):             {gibbs:.5e} µm")
+    print(f"continuum equipartition:              {continuum:.5e} µm")
+    print(
+        f"Newton: {summary['newton']['iterations_per_step']:.2f} iterations/step, "
+        f"{summary['newton']['failed_solves']} substep retries"
+    )
