@@ -4,7 +4,7 @@ One iteration = residual assembly + Jacobian assembly + LU solve (what SNES
 does per iteration), plus, with the potential, the field evaluation
 (V, ∇V, ∇∇V at the nodes, ``RandomField.evaluate``, method ``direct``).
 
-Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python demos/benchmark_coupling.py``
+Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_potential_coupling.py``
 """
 
 import time
