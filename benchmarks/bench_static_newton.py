@@ -34,9 +34,8 @@ CASES = {
     },
 }
 
-print(
-    "| case | elements | increments | tangent | Newton its | bisections | ms | max |Δw| vs consistent |"
-)
+HEADER = "| case | elements | increments | tangent | Newton its | bisections | ms |"
+print(HEADER + " max |Δw| vs consistent |")
 print("|---|---|---|---|---|---|---|---|")
 for name, case in CASES.items():
     for n in (100, 400):

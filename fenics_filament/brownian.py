@@ -168,6 +168,7 @@ class _Runner:
             scene.solver,
             coupling=self.coupling,
             seed=scene.ensemble.seed,
+            max_depth=scene.solver.max_substep_depth,
         )
 
     def run(self, k: int) -> dict:

@@ -144,7 +144,7 @@ class BrownianStepper:
         # Tangent: the drag's (exact; θ_n is data) plus the beam's, either the MIP
         # tangent of the foundation (section forces updated per iteration, far
         # fewer iterations after large rotation increments) or UFL's derivative.
-        self.tangent = getattr(params, "tangent", "consistent")
+        self.tangent = params.tangent
         if self.tangent == "mip":
             J = system.elastic_jacobian() + ufl.derivative(self.drag_form, system.w)
         else:
@@ -162,15 +162,8 @@ class BrownianStepper:
 
             attach_coupling(self.problem, coupling)
 
-        # Nodal maps and trapezoidal node weights w_i = ∫ φ_i ds (Eq. (D3)).
-        maps, coords = [], []
-        for i in range(3):
-            V_i, map_i = W.sub(i).collapse()
-            maps.append(np.asarray(map_i, dtype=np.int64).ravel())
-            coords.append(V_i.tabulate_dof_coordinates())
-        if not all(np.allclose(coords[0], c) for c in coords[1:]):
-            raise RuntimeError("collapsed component spaces do not share their node order")
-        self.ux, self.uy, self.th = maps
+        # Nodal maps (the system's) and trapezoidal node weights w_i = ∫ φ_i ds (Eq. (D3)).
+        self.ux, self.uy, self.th = system.node_dofs.T
         q = ufl.TestFunction(W)
         weights = fem.assemble_vector(fem.form((q[0] + q[1] + q[2]) * dx)).array
         self.node_weight = weights[self.th].copy()

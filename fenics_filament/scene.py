@@ -221,6 +221,7 @@ class Solver:
     tangent: str = "mip"  # Newton tangent: "mip" (independent section forces) or "consistent"
     load_increments: int = 1  # initial number of load increments (static)
     max_bisections: int = 12  # how often an increment may be halved
+    max_substep_depth: int = 6  # dynamics: how often a failed time step may be bisected
 
 
 @dataclass(frozen=True)
@@ -401,6 +402,7 @@ def scene_from_mapping(data: dict) -> Scene:
             "max_iterations": _positive_integer,
             "load_increments": _positive_integer,
             "max_bisections": _non_negative_integer,
+            "max_substep_depth": _non_negative_integer,
             "tangent": lambda v, k: _choice(v, k, TANGENTS),
         },
     )

@@ -12,6 +12,7 @@ BIN = Path(sys.executable).parent
 # demo script -> extra arguments that keep it small
 DEMOS = {
     "athermal_ensemble.py": ["--systems", "4"],
+    "brownian_filament.py": [],
     "elastica.py": ["--elements", "40"],
     "theory_figures.py": [],
 }
