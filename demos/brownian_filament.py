@@ -24,13 +24,8 @@ from dataclasses import replace
 import dolfinx_solver  # noqa: F401  (before dolfinx)
 from mpi4py import MPI
 
-from fenics_filament.beam import FilamentSystem
-from fenics_filament.chain import excess_length_hessian
-from fenics_filament.dynamics import BrownianStepper
 from fenics_filament.run import run_scene
 from fenics_filament.scene import load_scene, scene_from_mapping
-from fenics_filament.static import solve_static
-from fenics_filament.theory import thermal
 
 parser = argparse.ArgumentParser(description=__doc__)
 parser.add_argument("--scene", default=None, help="scene TOML (default: the small one below)")
@@ -70,33 +65,26 @@ scene = replace(scene, ensemble=replace(scene.ensemble, systems=args.systems))
 summary = run_scene(scene, args.out, comm=MPI.COMM_WORLD, progress=None)
 
 # ## The reference
-# The exact stationary mean of ΔL for the FE chain linearised about the static
-# state, *with* implicit Euler's finite-Δt bias kT/(λ(1 + λΔt/2)) per mode
-# (theory.thermal.implicit_euler_mean_quadratic), and the continuum
-# equipartition value.
+# Without a potential the summary carries the analytic references
+# (``fenics_filament.chain.thermal_reference``): the exact stationary mean of
+# ΔL for the FE chain linearised about the static state, *with* implicit
+# Euler's finite-Δt bias kT/(λ(1 + λΔt/2)) per mode
+# (theory.thermal.implicit_euler_mean_quadratic), its Δt → 0 (Gibbs) value,
+# and the continuum equipartition value.
 
 if MPI.COMM_WORLD.rank == 0:
-    system = FilamentSystem(scene.filament, scene.supports)
-    solve_static(system, scene.solver)
-    dl_static = system.excess_length()[0]
-    dt = scene.time.dt
-    stepper = BrownianStepper(system, scene.environment, scene.drag, dt, scene.solver)
-    K, C, free = stepper.linearisation()
-    G = excess_length_hessian(system, free)
-    chain = dl_static + thermal.implicit_euler_mean_quadratic(K, C, G, stepper.kT, dt) / (
-        scene.filament.count
-    )
-    gibbs = dl_static + thermal.chain_gibbs_mean_quadratic(K, G, stepper.kT) / scene.filament.count
-    tau = scene.supports.right.force[0]
-    kappa = scene.filament.bending_stiffness
-    continuum = thermal.thermal_excess_length(scene.filament.length, kappa, tau, stepper.kT)
     m = summary["excess_length"]
     print(
         f"<ΔL> simulated      = {m['mean']:.5e} ± {m['stderr']:.1e} µm ({m['filaments']} filaments)"
     )
-    print(f"FE chain, implicit Euler at Δt = {dt:g} s: {chain:.5e} µm")
-    print(f"FE chain, Gibbs (Δt → 0):             {gibbs:.5e} µm")
-    print(f"continuum equipartition:              {continuum:.5e} µm")
+    ref = summary.get("theory")
+    if ref is not None:
+        chain = ref["chain_implicit_euler"]
+        print(f"FE chain, implicit Euler at Δt = {scene.time.dt:g}: {chain:.5e} µm")
+        print(f"FE chain, Gibbs (Δt → 0):             {ref['chain_gibbs']:.5e} µm")
+        if "continuum" in ref:
+            print(f"continuum equipartition:              {ref['continuum']:.5e} µm")
+        print(f"deviation from the FE chain:          {ref['deviation_in_stderr']:+.2f} SE")
     print(
         f"Newton: {summary['newton']['iterations_per_step']:.2f} iterations/step, "
         f"{summary['newton']['failed_solves']} substep retries"

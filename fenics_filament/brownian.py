@@ -36,6 +36,7 @@ import h5py
 import numpy as np
 
 from fenics_filament.beam import FilamentSystem
+from fenics_filament.chain import thermal_reference
 from fenics_filament.dynamics import BrownianStepper, StepFailure, StepStatistics
 from fenics_filament.noise import wiener_increment
 from fenics_filament.output import BeamWriter, write_json
@@ -355,5 +356,10 @@ def run_brownian(
     (out / "incomplete.json").unlink(missing_ok=True)
     results = sorted((r for rs in gathered for r in rs), key=lambda r: r["system"])
     summary = _combine(results, scene)
+    reference = thermal_reference(scene)
+    if reference is not None:
+        mean, err = summary["excess_length"]["mean"], summary["excess_length"]["stderr"]
+        reference["deviation_in_stderr"] = (mean - reference["chain_implicit_euler"]) / err
+        summary["theory"] = reference
     summary["wall_time"] = time.perf_counter() - start
     return summary

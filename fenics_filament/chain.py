@@ -55,3 +55,55 @@ def sine_mode_functionals(stepper, free, modes) -> np.ndarray:
             if int(dof) in index:
                 A[row, index[int(dof)]] = 2.0 / f.elements * np.sin(n * np.pi * si / f.length)
     return A
+
+
+def thermal_reference(scene) -> dict | None:
+    r"""The analytic ⟨ΔL⟩ a V0 = 0 Brownian run of ``scene`` should reproduce.
+
+    For filaments with no potential, linearised about their static
+    equilibrium (end loads only): ⟨ΔL⟩ per filament from
+
+    - ``chain_implicit_euler``: the exact stationary mean of implicit Euler at
+      the scene's Δt for the FE chain the stepper assembles
+      (:func:`fenics_filament.theory.thermal.implicit_euler_mean_quadratic`),
+      what the run must match within its error bar;
+    - ``chain_gibbs``: the same chain's Boltzmann mean (Δt → 0);
+    - ``continuum``: equipartition, ΔL_T = Σ k_BT / (2(κ z_n² + τ))
+      (:func:`fenics_filament.theory.thermal.thermal_excess_length`), for a
+      pinned–roller filament under a tension τ > 0.
+
+    Each includes the static ΔL (the axial stretch −τL0/EA). None for a scene
+    with a potential or at T = 0. Costs one dense generalised eigenproblem of
+    the system's size (about a second at 400 elements).
+    """
+    from fenics_filament.beam import FilamentSystem
+    from fenics_filament.dynamics import BrownianStepper
+    from fenics_filament.static import solve_static
+    from fenics_filament.theory import thermal
+
+    if scene.potential is not None or scene.environment.temperature == 0 or scene.is_static:
+        return None
+    single = scene.filament.__class__(**{**scene.filament.__dict__, "count": 1})
+    system = FilamentSystem(single, scene.supports)
+    solve_static(system, scene.solver)
+    static = float(system.excess_length()[0])
+    dt = scene.time.dt
+    stepper = BrownianStepper(
+        system, scene.environment, scene.drag, dt, scene.solver, name="reference"
+    )
+    K, C, free = stepper.linearisation()
+    G = excess_length_hessian(system, free)
+    out = {
+        "static": static,
+        "chain_implicit_euler": static
+        + thermal.implicit_euler_mean_quadratic(K, C, G, stepper.kT, dt),
+        "chain_gibbs": static + thermal.chain_gibbs_mean_quadratic(K, G, stepper.kT),
+        "note": "per filament, V0 = 0, linearised about the static state",
+    }
+    right = scene.supports.right
+    tau = right.force[0]
+    if scene.supports.left.type == "pinned" and right.type == "roller" and tau > 0:
+        out["continuum"] = static + thermal.thermal_excess_length(
+            scene.filament.length, scene.filament.bending_stiffness, tau, stepper.kT
+        )
+    return out

@@ -1,8 +1,8 @@
 """The ``fenics-filament`` command line.
 
-``fenics-filament run [SCENE] --out DIR`` runs a scene (the built-in
-default scene when SCENE is omitted); ``fenics-filament check SCENE``
-only validates one.
+``fenics-filament run [SCENE] --out DIR`` runs a scene (the built-in main
+job, :data:`fenics_filament.scene.MAIN_SCENE`, when SCENE is omitted);
+``fenics-filament check SCENE`` only validates one.
 """
 
 import argparse
@@ -16,7 +16,9 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fenics-filament", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scene and write DIR/summary.json (+ XDMF)")
-    run.add_argument("scene", nargs="?", help="scene TOML file (default: built-in scene)")
+    run.add_argument(
+        "scene", nargs="?", help="scene TOML file (default: the built-in main job, see README)"
+    )
     run.add_argument("--out", default="results/default", help="output directory")
     run.add_argument(
         "--resume", action="store_true", help="continue an interrupted run from DIR's checkpoint"
@@ -32,10 +34,10 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     # Validation first: no dolfinx import (and no JIT) before the scene is known good.
-    from fenics_filament.scene import default_scene, load_scene
+    from fenics_filament.scene import load_scene, main_scene
 
     try:
-        scene = load_scene(args.scene) if args.scene else default_scene()
+        scene = load_scene(args.scene) if args.scene else main_scene()
     except SceneError as exc:
         print(f"fenics-filament: invalid scene: {exc}", file=sys.stderr)
         return 2

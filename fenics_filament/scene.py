@@ -474,5 +474,27 @@ def load_scene(path: str | Path) -> Scene:
 
 
 def default_scene() -> Scene:
-    """The built-in scene: the paper's filament under the defaults above."""
+    """Every default: the paper's filament, pinned–roller, unloaded, static."""
     return scene_from_mapping({})
+
+
+#: The main job, run by ``fenics-filament run`` without a scene file: the
+#: paper's Brownian dynamics set-up (section VI) without a potential, short.
+#: Five of the paper's filaments (400 elements, Δt = 0.01 s, 293 K) under a
+#: tension τ = 1 pN; ⟨ΔL⟩ after burn-in is compared in summary.json with the
+#: exact implicit-Euler statistics of the same FE chain and with the
+#: continuum equipartition value. Newton's rtol = 1e-6 is matched to the
+#: noise: 4.3 instead of 5.7 iterations per step for an error of 4e-9 standard
+#: deviations in the ΔL trajectory (docs/benchmarks.md).
+MAIN_SCENE = {
+    "filament": {"count": 5, "spacing": 10.0},
+    "supports": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},
+    "time": {"dt": 0.01, "steps": 3000, "burn_in": 500},
+    "solver": {"rtol": 1e-6},
+    "ensemble": {"systems": 1, "seed": 1},
+}
+
+
+def main_scene() -> Scene:
+    """The built-in main job (:data:`MAIN_SCENE`)."""
+    return scene_from_mapping(MAIN_SCENE)
