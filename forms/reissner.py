@@ -61,6 +61,21 @@ def material_strains(u, theta, t0):
     return axial, shear, curvature
 
 
+def strain_variations(u, theta, v, eta, t0):
+    r"""Variations :math:`(\delta\Gamma_1, \delta\Gamma_2, \delta K)` in the direction ``(v, eta)``.
+
+    :math:`\delta\Gamma_1 = \mathbf v'\cdot\mathbf t_1 + \eta\,\mathbf r'\cdot\mathbf t_2`,
+    :math:`\delta\Gamma_2 = \mathbf v'\cdot\mathbf t_2 - \eta\,\mathbf r'\cdot\mathbf t_1`,
+    :math:`\delta K = \eta'`.
+    """
+    dr_ds = t0 + reference_tangent_derivative(u, t0)
+    t1, t2 = director_frame(theta)
+    dv_ds = reference_tangent_derivative(v, t0)
+    d_axial = ufl.dot(dv_ds, t1) + eta * ufl.dot(dr_ds, t2)
+    d_shear = ufl.dot(dv_ds, t2) - eta * ufl.dot(dr_ds, t1)
+    return d_axial, d_shear, reference_tangent_derivative(eta, t0)
+
+
 def stored_energy_density(u, theta, t0, EA, GAs, EI):
     r"""Elastic energy per unit reference length of the Reissner beam."""
     axial, shear, curvature = material_strains(u, theta, t0)
@@ -83,13 +98,8 @@ def elastic_residual(u, theta, v, eta, t0, EA, GAs, EI, dx):
     :math:`\delta\Gamma_2 = \mathbf v'\cdot\mathbf t_2 - \eta\,\mathbf r'\cdot\mathbf t_1`,
     :math:`\delta K = \eta'`. ``dx`` must carry the reduced (one-point) rule.
     """
-    dr_ds = t0 + reference_tangent_derivative(u, t0)
-    t1, t2 = director_frame(theta)
     axial, shear, curvature = material_strains(u, theta, t0)
-    dv_ds = reference_tangent_derivative(v, t0)
-    d_axial = ufl.dot(dv_ds, t1) + eta * ufl.dot(dr_ds, t2)
-    d_shear = ufl.dot(dv_ds, t2) - eta * ufl.dot(dr_ds, t1)
-    d_curvature = reference_tangent_derivative(eta, t0)
+    d_axial, d_shear, d_curvature = strain_variations(u, theta, v, eta, t0)
     return (EA * axial * d_axial + GAs * shear * d_shear + EI * curvature * d_curvature) * dx
 
 
@@ -128,13 +138,8 @@ def elastic_jacobian_mip(u, theta, v, eta, w, dw, t0, EA, GAs, EI, section_force
 
     ``w`` is the state the strains depend on and ``dw`` the trial function.
     """
-    dr_ds = t0 + reference_tangent_derivative(u, t0)
-    t1, t2 = director_frame(theta)
     axial, shear, curvature = material_strains(u, theta, t0)
-    dv_ds = reference_tangent_derivative(v, t0)
-    d_axial = ufl.dot(dv_ds, t1) + eta * ufl.dot(dr_ds, t2)
-    d_shear = ufl.dot(dv_ds, t2) - eta * ufl.dot(dr_ds, t1)
-    d_curvature = reference_tangent_derivative(eta, t0)
+    d_axial, d_shear, d_curvature = strain_variations(u, theta, v, eta, t0)
 
     def lin(expr):
         return ufl.derivative(expr, w, dw)
