@@ -18,6 +18,8 @@ Files in ``out/`` (docs/dynamics.md, "Output"):
   statistics of an unfinished system (written on SIGINT/SIGTERM, on a step
   that cannot be solved, or when the per-invocation step budget of the
   ``FENICS_FILAMENT_MAX_STEPS`` environment variable — a test hook — runs out);
+- ``field/``: with a potential, system 0's field (``field.xdmf``: V and −∇V on
+  the box), its final state (``beam.xdmf``) and ``field.png``;
 - ``xdmf/system_KKKK.xdmf``: final state, and every ``output.every`` steps
   when asked;
 - ``summary.json`` (by :mod:`fenics_filament.run`), only for a complete run;
@@ -235,6 +237,12 @@ class _Runner:
             paths["xdmf"].parent.mkdir(parents=True, exist_ok=True)
             with BeamWriter(system, paths["xdmf"]) as writer:
                 writer.write(len(series) * dt)
+        if scene.output.xdmf and self.coupling is not None and k == 0:
+            # The paper's Fig. 1 view of system 0 at the end of its run.
+            from fenics_filament.potential_output import write_field_outputs
+
+            (self.out / "field").mkdir(parents=True, exist_ok=True)
+            write_field_outputs(self.coupling, self.out / "field")
         filaments = [
             {"system": k, "filament": i, **mean_and_error(series[burn:, i])}
             for i in range(series.shape[1])

@@ -137,3 +137,32 @@ def test_sigterm_checkpoints_and_resume_is_exact(tmp_path):
     assert "SIGTERM" in (out / "incomplete.json").read_text()
     _run(scene, out, resume=True)
     assert _summary(out) == _summary(tmp_path / "full")
+
+
+POTENTIAL = """
+[potential]
+kind = "exponential"
+amplitude = 0.175
+correlation_length = 0.5
+box = [2.0, 2.0]
+modes = [8, 8]
+seed = 5
+"""
+
+
+@pytest.mark.mpi
+def test_with_potential_ranks_agree_and_field_is_written(tmp_path):
+    """A quenched potential in the dynamics: -n 1 ≡ -n 2, and the Fig. 1 view of system 0."""
+    path = tmp_path / "scene.toml"
+    text = SCENE.format(steps=60).replace("xdmf = false", "xdmf = true") + POTENTIAL
+    path.write_text(text.replace("count = 2", "count = 2\nspacing = 1.0"))
+    _run(str(path), tmp_path / "one")
+    _run(str(path), tmp_path / "two", ranks=2)
+    one, two = _summary(tmp_path / "one"), _summary(tmp_path / "two")
+    assert one == two
+    for name in ("field.xdmf", "beam.xdmf", "field.png"):
+        assert (tmp_path / "one" / "field" / name).stat().st_size > 0
+    # The potential acts: the same noise without it gives other trajectories.
+    path.write_text(text.replace(POTENTIAL, "").replace("count = 2", "count = 2\nspacing = 1.0"))
+    _run(str(path), tmp_path / "free")
+    assert not np.allclose(_series(tmp_path / "one", 0), _series(tmp_path / "free", 0))
