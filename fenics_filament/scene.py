@@ -133,6 +133,10 @@ class Filament:
     origin: tuple[float, float] = (0.0, 0.0)  # left end of the first filament [µm]
     line_load: tuple[float, float] = (0.0, 0.0)  # dead load q [pN/µm]
 
+    def line_y(self, index: int) -> float:
+        """Reference y of filament ``index``: origin_y + index · spacing."""
+        return self.origin[1] + index * self.spacing
+
     @property
     def shear_factor(self) -> float:
         """Shear correction factor k_s.
@@ -251,6 +255,16 @@ class Scene:
     @property
     def is_static(self) -> bool:
         return self.time is None
+
+    @property
+    def end_tension(self) -> float | None:
+        """The tension τ of the paper's set-up: the x force on a right roller.
+
+        None unless the right end is a roller (the theory's comparisons need
+        one); negative for compression.
+        """
+        right = self.supports.right
+        return right.force[0] if right.type == "roller" else None
 
     def to_dict(self) -> dict:
         """The scene as resolved (defaults filled in), JSON-serialisable."""
