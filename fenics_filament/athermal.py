@@ -37,6 +37,8 @@ from mpi4py import MPI
 import numpy as np
 
 from fenics_filament.beam import FilamentSystem
+from fenics_filament.newton import NewtonFailure
+from fenics_filament.output import write_json
 from fenics_filament.potential_coupling import PotentialCoupling, attach_coupling
 from fenics_filament.potentials import RandomField, sample_field
 from fenics_filament.scene import Scene, Solver
@@ -113,20 +115,13 @@ def convention(params, line_y: float) -> str:
 
 
 def filament_lines(scene: Scene) -> list[float]:
-    f = scene.filament
-    return [f.origin[1] + i * f.spacing for i in range(f.count)]
-
-
-def tension(scene: Scene) -> float | None:
-    """The end tension τ: the x force on a right roller (None for other supports)."""
-    right = scene.supports.right
-    return right.force[0] if right.type == "roller" else None
+    return [scene.filament.line_y(i) for i in range(scene.filament.count)]
 
 
 def theory_summary(scene: Scene) -> dict:
     """Exact mean ΔL of the sampled ensemble per filament line, beside the paper's limits."""
     f, p = scene.filament, scene.potential
-    tau = tension(scene)
+    tau = scene.end_tension
     kappa = f.bending_stiffness
     out = {
         "bending_stiffness": kappa,
@@ -167,15 +162,26 @@ def theory_summary(scene: Scene) -> dict:
     return out
 
 
-def statistics(values) -> dict:
-    values = np.asarray(values, dtype=float)
-    n = values.size
-    std = float(np.std(values, ddof=1)) if n > 1 else float("nan")
+def statistics(values_by_system) -> dict:
+    """Mean, spread and standard error of per-filament values, grouped by system.
+
+    Filaments of one system share a realisation of the potential, so they
+    are not independent samples of the disorder: the standard error is that
+    of the per-system means (``systems`` samples); ``std`` is the spread of
+    all filaments.
+    """
+    values = np.asarray(values_by_system, dtype=float)  # (systems, filaments)
+    n_systems = values.shape[0]
+    system_means = values.mean(axis=1)
+    nan = float("nan")
     return {
-        "count": n,
-        "mean": float(np.mean(values)),
-        "std": std,
-        "standard_error": std / np.sqrt(n) if n > 1 else float("nan"),
+        "count": int(values.size),
+        "systems": int(n_systems),
+        "mean": float(values.mean()),
+        "std": float(np.std(values, ddof=1)) if values.size > 1 else nan,
+        "standard_error": float(np.std(system_means, ddof=1) / np.sqrt(n_systems))
+        if n_systems > 1
+        else nan,
     }
 
 
@@ -184,7 +190,7 @@ def system_result(k: int, solver: CoupledStaticSolver, scene: Scene, stats, wall
 
     system, coupling = solver.system, solver.coupling
     filaments = filament_results(system)
-    tau = tension(scene)
+    tau = scene.end_tension
     lines = filament_lines(scene)
     for fil, y in zip(filaments, lines, strict=True):
         fil["line_y"] = y
@@ -214,24 +220,43 @@ def run_athermal(scene: Scene, out: Path, comm=MPI.COMM_WORLD) -> dict | None:
     mine = range(comm.rank, n_systems, comm.size)
     results = []
     solver = None
-    for k in mine:
-        t0 = time.perf_counter()
-        field = sample_field(scene.potential, k)
-        if solver is None:
-            system = FilamentSystem(scene.filament, scene.supports)
-            solver = CoupledStaticSolver(system, field, scene.solver)
-        stats = solver.solve(field)
-        results.append(system_result(k, solver, scene, stats, time.perf_counter() - t0))
-        if k == 0 and scene.output.xdmf:
-            from fenics_filament.potential_output import write_field_outputs
+    failure = ""
+    try:
+        for k in mine:
+            t0 = time.perf_counter()
+            field = sample_field(scene.potential, k)
+            if solver is None:
+                system = FilamentSystem(scene.filament, scene.supports)
+                solver = CoupledStaticSolver(system, field, scene.solver)
+            try:
+                stats = solver.solve(field)
+            except NewtonFailure as exc:
+                raise RuntimeError(f"system {k} (realisation {k}): {exc}") from exc
+            results.append(system_result(k, solver, scene, stats, time.perf_counter() - t0))
+            if k == 0 and scene.output.xdmf:
+                from fenics_filament.potential_output import write_field_outputs
 
-            write_field_outputs(solver.coupling, out)
+                write_field_outputs(solver.coupling, out)
+    except (Exception, KeyboardInterrupt) as exc:  # every rank reaches the collectives below
+        failure = f"rank {comm.rank}: {exc}"
+    failures = [f for f in comm.allgather(failure) if f]
     gathered = comm.gather(results, root=0)
+    if failures:
+        # Keep what is done: the finished systems go to incomplete.json.
+        if comm.rank == 0:
+            done = sorted((r for part in gathered for r in part), key=lambda r: r["system"])
+            write_json(out / "incomplete.json", {"messages": failures, "finished_systems": done})
+        comm.barrier()
+        raise SystemExit(
+            f"fenics-filament: athermal ensemble stopped ({'; '.join(failures)}); "
+            f"finished systems kept in {out}/incomplete.json"
+        )
     if comm.rank != 0:
         return None
+    (out / "incomplete.json").unlink(missing_ok=True)
     systems = sorted((r for part in gathered for r in part), key=lambda r: r["system"])
-    geometric = [f["excess_length_geometric"] for s in systems for f in s["filaments"]]
-    end = [f["excess_length"] for s in systems for f in s["filaments"]]
+    geometric = [[f["excess_length_geometric"] for f in s["filaments"]] for s in systems]
+    end = [[f["excess_length"] for f in s["filaments"]] for s in systems]
     summary = {
         "mode": "athermal",
         "note": "static equilibrium in each realisation (T = 0): environment.temperature "

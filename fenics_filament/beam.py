@@ -40,11 +40,11 @@ def filament_mesh(filament: Filament, comm=MPI.COMM_SELF) -> mesh.Mesh:
     equal elements.
     """
     n, count = filament.elements, filament.count
-    x0, y0 = filament.origin
+    x0 = filament.origin[0]
     s = np.linspace(0.0, filament.length, n + 1)
     points = np.concatenate(
         [
-            np.column_stack([x0 + s, np.full_like(s, y0 + i * filament.spacing)])
+            np.column_stack([x0 + s, np.full_like(s, filament.line_y(i))])
             for i in range(count)
         ]
     )
@@ -333,7 +333,7 @@ class FilamentSystem:
         ``θ`` the rotations.
         """
         X = self.node_coordinates
-        y_ref = self.filament.origin[1] + index * self.filament.spacing
+        y_ref = self.filament.line_y(index)
         mine = np.flatnonzero(np.isclose(X[:, 1], y_ref))
         mine = mine[np.argsort(X[mine, 0])]
         values = self.w.x.array[self.node_dofs[mine]]
@@ -349,7 +349,7 @@ class FilamentSystem:
         out = []
         for i in range(self.filament.count):
             s, _, _ = self.centreline(i)
-            y = self.filament.origin[1] + i * self.filament.spacing
+            y = self.filament.line_y(i)
             out.append(np.column_stack([self.filament.origin[0] + s, np.full_like(s, y)]))
         return out
 

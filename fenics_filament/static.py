@@ -51,7 +51,10 @@ def ramp(problem, factors, system: FilamentSystem, params: Solver, result: Stati
     """Raise the Constants ``factors`` together from 0 to 1 in adaptive increments.
 
     ``params.load_increments`` steps; a failed increment is undone and halved,
-    up to ``params.max_bisections`` times in a row.
+    up to ``params.max_bisections`` times in a row. A halved increment is
+    kept for the rest of the ramp: doubling it again after each success cost
+    4x the failures of the consistent tangent on the full-circle benchmark
+    (8 instead of 2 bisections, twice the time; the MIP tangent never failed).
     """
     saved = system.w.x.array.copy()
     reached, step = 0.0, 1.0 / params.load_increments

@@ -161,3 +161,36 @@ def test_mip_newton_reaches_the_same_equilibrium_in_fewer_iterations():
         states[tangent] = system.w.x.array.copy()
     assert np.max(np.abs(states["mip"] - states["consistent"])) < 1e-12
     assert iterations["mip"] < iterations["consistent"] / 3
+
+
+def test_virtual_work_is_the_variation_of_the_stored_energy():
+    """forms/reissner.py writes δΠ by hand: it must equal UFL's derivative of the energy."""
+    import ufl
+    from dolfinx import fem
+
+    system, _ = build(7, {"type": "pinned"}, {"type": "roller"})
+    rng = np.random.default_rng(1)
+    system.w.x.array[:] = 0.3 * rng.standard_normal(system.w.x.array.size)
+    by_hand = fem.assemble_vector(fem.form(system.elastic_residual())).array
+    variation = ufl.derivative(system.stored_energy(), system.w, ufl.TestFunction(system.W))
+    derived = fem.assemble_vector(fem.form(variation)).array
+    assert np.max(np.abs(by_hand - derived)) <= 1e-12 * np.max(np.abs(derived))
+
+
+def test_failed_increments_are_bisected_and_the_load_still_arrives():
+    """The full circle in one increment defeats the consistent Newton: halve, then regrow."""
+    moment = 2 * np.pi * EI / L
+    scene = scene_from_mapping(
+        {
+            "filament": {"elements": 50},
+            "supports": {"left": {"type": "clamped"}, "right": {"type": "free", "moment": moment}},
+            "solver": {"load_increments": 1, "tangent": "consistent"},
+        }
+    )
+    system = FilamentSystem(scene.filament, scene.supports)
+    stats = solve_static(system, scene.solver)
+    assert stats.bisections > 0
+    assert system.load_factor.value == 1.0
+    ux, uy, theta = system.end_state(system.right_ends)[0]
+    assert np.hypot(L + ux, uy) < 1e-9 * L  # the tip is back at the clamp
+    assert theta == pytest.approx(2 * np.pi, rel=1e-9)
