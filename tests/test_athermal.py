@@ -131,7 +131,7 @@ BAD = [
     ("amplitude = 1.52587890625e-05", "amplitude = -1.0", "potential.amplitude"),
     ("correlation_length = 1.0", "correlation_length = 0.0", "potential.correlation_length"),
     ("box = [5.0, 20.0]", "box = [4.0, 20.0]", "potential.box"),
-    ("seed = 2024", "seed = 2024\ngrid = [20, 200]", "potential.modes"),
+    ("seed = 2024", "seed = 2024\ngrid = [20, 200]", "potential.grid"),
 ]
 
 

@@ -51,8 +51,9 @@ def test_good_table_builds_and_normalises_types():
         ({"seed": -1}, "potential.seed"),
         ({"seed": 1.5}, "potential.seed"),
         ({"origin": [0.0, "a"]}, "potential.origin"),
-        ({"grid": [32, 256]}, "potential.modes"),  # sine box needs grid > modes
-        ({"grid": [64, 256], "boundary": "periodic"}, "potential.modes"),  # needs 2M + 1
+        ({"grid": [32, 256]}, "potential.grid"),  # sine box needs grid > modes
+        ({"grid": [64, 256], "boundary": "periodic"}, "potential.grid"),  # needs 2M + 1
+        ({"modes": [2048, 1024]}, "potential.modes"),  # too many amplitudes
     ],
 )
 def test_bad_values_name_the_field(changes, field):

@@ -25,6 +25,8 @@ BOUNDARIES = ("sine", "periodic")
 
 #: Evaluation methods of :class:`RandomField` (measured in docs/benchmarks.md).
 EVALUATIONS = ("direct", "spectral_hermite", "grid_fd_bilinear")
+#: Upper bound on the number of amplitudes Mx·My (memory and cost per evaluation).
+MAX_MODES = 2**20
 
 #: Default evaluation: chosen from the benchmark table in docs/benchmarks.md.
 DEFAULT_EVALUATION = "direct"
@@ -131,6 +133,12 @@ class PotentialParameters:
         modes = _pair("modes", self.modes, _integer)
         if min(modes) < 1:
             raise _fail("modes", f"Mx and My must be >= 1 (got {list(modes)})")
+        if modes[0] * modes[1] > MAX_MODES:
+            raise _fail(
+                "modes",
+                f"Mx·My = {modes[0] * modes[1]} amplitudes is more than {MAX_MODES}: "
+                "each Newton iteration would evaluate them all at every node",
+            )
         set_(self, "modes", modes)
         set_(self, "seed", _integer("seed", self.seed))
         if self.seed < 0:
@@ -141,8 +149,8 @@ class PotentialParameters:
             needed = self.minimum_grid()
             if grid[0] < needed[0] or grid[1] < needed[1]:
                 raise _fail(
-                    "modes",
-                    f"cut-off {list(modes)} does not fit the grid {list(grid)}: "
+                    "grid",
+                    f"grid {list(grid)} cannot hold the mode cut-off {list(modes)}: "
                     f"the {self.boundary} box needs grid >= {list(needed)}",
                 )
             set_(self, "grid", grid)
