@@ -49,11 +49,16 @@ def main(argv=None) -> int:
 
     from fenics_filament.run import run_scene
 
+    from fenics_filament.newton import NewtonFailure
+
     try:
         summary = run_scene(scene, args.out, resume=args.resume, progress=args.progress)
     except SceneError as exc:
         print(f"fenics-filament: {exc}", file=sys.stderr)
         return 2
+    except NewtonFailure as exc:
+        print(f"fenics-filament: the solve did not converge: {exc}", file=sys.stderr)
+        return 1
     if summary is not None:
         print(f"fenics-filament: wrote {args.out}/summary.json")
     return 0

@@ -70,6 +70,8 @@ def run_scene(
     out = Path(out)
     if comm.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
+        # A summary left by an earlier run must not pass for this one's.
+        (out / "summary.json").unlink(missing_ok=True)
     comm.barrier()
     start = time.perf_counter()
     if scene.is_static and scene.potential is None:

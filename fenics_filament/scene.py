@@ -445,7 +445,7 @@ def scene_from_mapping(data: dict) -> Scene:
         ensemble=ensemble,
         output=output,
     )
-    _check_consistency(scene)
+    _check_consistency(scene, tables)
     return scene
 
 
@@ -459,8 +459,27 @@ def _fixes_rigid_motion(left: Support, right: Support) -> bool:
     return right.type == "pinned" and left.type in ("pinned", "roller")
 
 
-def _check_consistency(scene: Scene) -> None:
-    """Checks that involve more than one section."""
+def _check_consistency(scene: Scene, tables: dict) -> None:
+    """Checks that involve more than one section; nothing set may be silently ignored."""
+    if scene.is_static:
+        if "drag" in tables:
+            raise SceneError("drag", "drag acts only in a Brownian run: add a [time] section")
+        if scene.output.every > 0:
+            raise SceneError("output.every", "XDMF time series need a [time] section")
+        if scene.potential is None and scene.ensemble.systems > 1:
+            raise SceneError(
+                "ensemble.systems",
+                "a static scene without a potential has one equilibrium: systems > 1 "
+                "needs a [potential] (one realisation per system) or a [time] section",
+            )
+    else:
+        if scene.output.every > scene.time.steps:
+            raise SceneError(
+                "output.every",
+                f"must be <= time.steps ({scene.time.steps}), or 0 for the final state",
+            )
+    if scene.output.every > 0 and not scene.output.xdmf:
+        raise SceneError("output.every", "asks for XDMF snapshots but output.xdmf = false")
     if scene.is_static and not _fixes_rigid_motion(scene.supports.left, scene.supports.right):
         raise SceneError(
             "supports",

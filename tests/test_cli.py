@@ -44,6 +44,8 @@ def test_static_run_writes_summary_and_xdmf(tmp_path):
 
 @pytest.mark.mpi
 def test_static_run_under_mpirun_matches_serial(tmp_path):
+    """A single static system runs on rank 0; the other ranks must neither hang nor
+    change the result (ensembles under MPI are tested in test_athermal/test_dynamics_run)."""
     (tmp_path / "scene.toml").write_text(SCENE)
     serial = run_cli(["run", "scene.toml", "--out", "one"], tmp_path)
     parallel = run_cli(["run", "scene.toml", "--out", "two"], tmp_path, ranks=2)
@@ -61,3 +63,17 @@ def test_run_refuses_bad_scene_before_running(tmp_path):
     assert run.returncode != 0
     assert "time.dt" in run.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_a_solve_that_cannot_converge_is_one_clear_line(tmp_path):
+    """No traceback: the CLI names the failed Newton solve, and no stale summary survives."""
+    (tmp_path / "scene.toml").write_text(
+        SCENE + '\n[solver]\nmax_iterations = 1\nmax_bisections = 0\ntangent = "consistent"\n'
+        "rtol = 1e-14\natol = 1e-300\nxtol = 1e-300\n"
+    )
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "summary.json").write_text("{}")
+    run = run_cli(["run", "scene.toml", "--out", "out"], tmp_path)
+    assert run.returncode == 1
+    assert "did not converge" in run.stderr and "Traceback" not in run.stderr
+    assert not (tmp_path / "out" / "summary.json").exists()

@@ -44,6 +44,23 @@ BAD_SCENES = [
     ({"ensemble": {"systems": 0}}, "ensemble.systems"),
     ({"output": {"xdmf": "yes"}}, "output.xdmf"),
     ({"potential": {"kind": "gaussian"}}, "potential."),
+    ({"drag": {"parallel": 1.0}}, "drag"),
+    ({"output": {"every": 10}}, "output.every"),
+    ({"time": {"steps": 10}, "output": {"every": 20}}, "output.every"),
+    ({"time": {"steps": 10}, "output": {"every": 5, "xdmf": False}}, "output.every"),
+    ({"ensemble": {"systems": 8}}, "ensemble.systems"),
+    (
+        {
+            "potential": {
+                "kind": "exponential",
+                "amplitude": 0.1,
+                "correlation_length": 1.0,
+                "box": [5.0, 20.0],
+                "modes": [8, 8],
+            }
+        },
+        "potential.box",
+    ),
 ]
 
 
