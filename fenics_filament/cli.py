@@ -47,9 +47,8 @@ def main(argv=None) -> int:
 
     import dolfinx_solver  # noqa: F401  (must precede dolfinx)
 
-    from fenics_filament.run import run_scene
-
     from fenics_filament.newton import NewtonFailure
+    from fenics_filament.run import run_scene
 
     try:
         summary = run_scene(scene, args.out, resume=args.resume, progress=args.progress)
