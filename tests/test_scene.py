@@ -104,6 +104,14 @@ def test_readme_example_scene_is_valid(tmp_path):
             assert got == (tuple(value) if isinstance(value, list) else value) or got == value
 
 
+def test_every_readme_scene_block_is_valid():
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```toml\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 2
+    for block in blocks:
+        scene_from_mapping(tomllib.loads(block))
+
+
 def test_check_command_exits_nonzero_on_bad_scene(tmp_path):
     path = tmp_path / "typo.toml"
     path.write_text("[filament]\nlenght = 20.0\n")
