@@ -10,12 +10,12 @@ Defaults are the paper's filament (SPEC.md, "The filament").
 """
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from fenics_filament import validation as validate
 from fenics_filament.errors import SceneError
 
 SUPPORT_TYPES = ("clamped", "pinned", "roller", "free")
@@ -28,78 +28,6 @@ SUPPORT_CONSTRAINTS = {
     "roller": (False, True, False),
     "free": (False, False, False),
 }
-
-
-# ---------------------------------------------------------------------------
-# Field checks
-# ---------------------------------------------------------------------------
-
-
-def _number(value: Any, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise SceneError(key, f"must be a number (got {value!r})")
-    value = float(value)
-    if not math.isfinite(value):
-        raise SceneError(key, f"must be finite (got {value!r})")
-    return value
-
-
-def _integer(value: Any, key: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise SceneError(key, f"must be an integer (got {value!r})")
-    return value
-
-
-def _positive(value: Any, key: str) -> float:
-    value = _number(value, key)
-    if value <= 0:
-        raise SceneError(key, f"must be > 0 (got {value!r})")
-    return value
-
-
-def _non_negative(value: Any, key: str) -> float:
-    value = _number(value, key)
-    if value < 0:
-        raise SceneError(key, f"must be >= 0 (got {value!r})")
-    return value
-
-
-def _positive_integer(value: Any, key: str) -> int:
-    value = _integer(value, key)
-    if value < 1:
-        raise SceneError(key, f"must be >= 1 (got {value!r})")
-    return value
-
-
-def _non_negative_integer(value: Any, key: str) -> int:
-    value = _integer(value, key)
-    if value < 0:
-        raise SceneError(key, f"must be >= 0 (got {value!r})")
-    return value
-
-
-def _vector2(value: Any, key: str) -> tuple[float, float]:
-    if not isinstance(value, list | tuple) or len(value) != 2:
-        raise SceneError(key, f"must be a list of two numbers [x, y] (got {value!r})")
-    return (_number(value[0], f"{key}[0]"), _number(value[1], f"{key}[1]"))
-
-
-def _boolean(value: Any, key: str) -> bool:
-    if not isinstance(value, bool):
-        raise SceneError(key, f"must be true or false (got {value!r})")
-    return value
-
-
-def _choice(value: Any, key: str, choices: tuple[str, ...]) -> str:
-    if not isinstance(value, str) or value not in choices:
-        raise SceneError(key, f"must be one of {', '.join(choices)} (got {value!r})")
-    return value
-
-
-def _table(value: Any, key: str) -> dict:
-    if not isinstance(value, dict):
-        raise SceneError(key, f"must be a table (got {value!r})")
-    return value
 
 
 def _reject_unknown(table: dict, allowed, prefix: str) -> None:
@@ -291,35 +219,39 @@ def _parse_filament(table: dict) -> Filament:
     _reject_unknown(table, {f.name for f in dataclasses.fields(Filament)}, p)
     d = Filament()
     kw = {
-        "length": _positive(table.get("length", d.length), f"{p}.length"),
-        "elements": _positive_integer(table.get("elements", d.elements), f"{p}.elements"),
-        "youngs_modulus": _positive(
+        "length": validate.positive(table.get("length", d.length), f"{p}.length"),
+        "elements": validate.positive_integer(table.get("elements", d.elements), f"{p}.elements"),
+        "youngs_modulus": validate.positive(
             table.get("youngs_modulus", d.youngs_modulus), f"{p}.youngs_modulus"
         ),
-        "poisson_ratio": _number(table.get("poisson_ratio", d.poisson_ratio), f"{p}.poisson_ratio"),
-        "area": _positive(table.get("area", d.area), f"{p}.area"),
-        "inertia": _positive(table.get("inertia", d.inertia), f"{p}.inertia"),
-        "polar_inertia": _positive(
+        "poisson_ratio": validate.number(
+            table.get("poisson_ratio", d.poisson_ratio), f"{p}.poisson_ratio"
+        ),
+        "area": validate.positive(table.get("area", d.area), f"{p}.area"),
+        "inertia": validate.positive(table.get("inertia", d.inertia), f"{p}.inertia"),
+        "polar_inertia": validate.positive(
             table.get("polar_inertia", d.polar_inertia), f"{p}.polar_inertia"
         ),
-        "count": _positive_integer(table.get("count", d.count), f"{p}.count"),
-        "spacing": _positive(table.get("spacing", d.spacing), f"{p}.spacing"),
-        "origin": _vector2(table.get("origin", d.origin), f"{p}.origin"),
-        "line_load": _vector2(table.get("line_load", d.line_load), f"{p}.line_load"),
+        "count": validate.positive_integer(table.get("count", d.count), f"{p}.count"),
+        "spacing": validate.positive(table.get("spacing", d.spacing), f"{p}.spacing"),
+        "origin": validate.vector2(table.get("origin", d.origin), f"{p}.origin"),
+        "line_load": validate.vector2(table.get("line_load", d.line_load), f"{p}.line_load"),
     }
     if not -1.0 < kw["poisson_ratio"] < 0.5:
         raise SceneError(f"{p}.poisson_ratio", f"must lie in (-1, 0.5) (got {kw['poisson_ratio']})")
     if "shear_correction" in table:
-        kw["shear_correction"] = _positive(table["shear_correction"], f"{p}.shear_correction")
+        kw["shear_correction"] = validate.positive(
+            table["shear_correction"], f"{p}.shear_correction"
+        )
     return Filament(**kw)
 
 
 def _parse_support(table: dict, key: str, default: Support) -> Support:
     _reject_unknown(table, {"type", "force", "moment"}, key)
     support = Support(
-        type=_choice(table.get("type", default.type), f"{key}.type", SUPPORT_TYPES),
-        force=_vector2(table.get("force", default.force), f"{key}.force"),
-        moment=_number(table.get("moment", default.moment), f"{key}.moment"),
+        type=validate.choice(table.get("type", default.type), f"{key}.type", SUPPORT_TYPES),
+        force=validate.vector2(table.get("force", default.force), f"{key}.force"),
+        moment=validate.number(table.get("moment", default.moment), f"{key}.moment"),
     )
     loads = (*support.force, support.moment)
     names = ("force[0]", "force[1]", "moment")
@@ -338,10 +270,10 @@ def _parse_supports(table: dict) -> Supports:
     d = Supports()
     return Supports(
         left=_parse_support(
-            _table(table.get("left", {}), "supports.left"), "supports.left", d.left
+            validate.table(table.get("left", {}), "supports.left"), "supports.left", d.left
         ),
         right=_parse_support(
-            _table(table.get("right", {}), "supports.right"), "supports.right", d.right
+            validate.table(table.get("right", {}), "supports.right"), "supports.right", d.right
         ),
     )
 
@@ -379,7 +311,7 @@ SECTIONS = (
 def scene_from_mapping(data: dict) -> Scene:
     """Validate a parsed scene table and return the resolved :class:`Scene`."""
     _reject_unknown(data, set(SECTIONS), "")
-    tables = {name: _table(data[name], name) for name in SECTIONS if name in data}
+    tables = {name: validate.table(data[name], name) for name in SECTIONS if name in data}
 
     filament = _parse_filament(tables.get("filament", {}))
     supports = _parse_supports(tables.get("supports", {}))
@@ -387,13 +319,17 @@ def scene_from_mapping(data: dict) -> Scene:
         Environment,
         tables.get("environment", {}),
         "environment",
-        {"temperature": _non_negative, "viscosity": _positive},
+        {"temperature": validate.non_negative, "viscosity": validate.positive},
     )
     drag = _parse_simple(
         Drag,
         tables.get("drag", {}),
         "drag",
-        {"parallel": _positive, "perpendicular": _positive, "rotational": _positive},
+        {
+            "parallel": validate.positive,
+            "perpendicular": validate.positive,
+            "rotational": validate.positive,
+        },
     )
     time = None
     if "time" in tables:
@@ -401,7 +337,11 @@ def scene_from_mapping(data: dict) -> Scene:
             Time,
             tables["time"],
             "time",
-            {"dt": _positive, "steps": _positive_integer, "burn_in": _non_negative_integer},
+            {
+                "dt": validate.positive,
+                "steps": validate.positive_integer,
+                "burn_in": validate.non_negative_integer,
+            },
         )
         if time.burn_in >= time.steps:
             raise SceneError("time.burn_in", f"must be < time.steps ({time.steps})")
@@ -410,27 +350,27 @@ def scene_from_mapping(data: dict) -> Scene:
         tables.get("solver", {}),
         "solver",
         {
-            "rtol": _positive,
-            "atol": _positive,
-            "xtol": _positive,
-            "max_iterations": _positive_integer,
-            "load_increments": _positive_integer,
-            "max_bisections": _non_negative_integer,
-            "max_substep_depth": _non_negative_integer,
-            "tangent": lambda v, k: _choice(v, k, TANGENTS),
+            "rtol": validate.positive,
+            "atol": validate.positive,
+            "xtol": validate.positive,
+            "max_iterations": validate.positive_integer,
+            "load_increments": validate.positive_integer,
+            "max_bisections": validate.non_negative_integer,
+            "max_substep_depth": validate.non_negative_integer,
+            "tangent": lambda v, k: validate.choice(v, k, TANGENTS),
         },
     )
     ensemble = _parse_simple(
         Ensemble,
         tables.get("ensemble", {}),
         "ensemble",
-        {"systems": _positive_integer, "seed": _non_negative_integer},
+        {"systems": validate.positive_integer, "seed": validate.non_negative_integer},
     )
     output = _parse_simple(
         Output,
         tables.get("output", {}),
         "output",
-        {"xdmf": _boolean, "every": _non_negative_integer},
+        {"xdmf": validate.boolean, "every": validate.non_negative_integer},
     )
     potential = _parse_potential(tables["potential"]) if "potential" in tables else None
 

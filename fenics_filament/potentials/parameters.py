@@ -9,11 +9,11 @@ Conventions (sine box vs periodic box, the mode cut-off) are derived in
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from fenics_filament import validation as validate
 from fenics_filament.errors import SceneError
 
 #: The three statistical weights of the paper, section II "The model".
@@ -41,30 +41,20 @@ def _fail(field: str, message: str) -> SceneError:
 
 def _real(field: str, value: Any) -> float:
     """A finite real number (ints accepted, bools and strings refused)."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise _fail(field, f"must be a number (got {type(value).__name__} {value!r})")
-    value = float(value)
-    if not math.isfinite(value):
-        raise _fail(field, f"must be finite (got {value})")
-    return value
+    return validate.number(value, f"potential.{field}")
 
 
 def _integer(field: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise _fail(field, f"must be an integer (got {type(value).__name__} {value!r})")
-    return int(value)
+    return validate.integer(value, f"potential.{field}")
 
 
 def _pair(field: str, value: Any, convert) -> tuple:
-    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != 2:
-        raise _fail(field, f"must be a pair [x, y] (got {value!r})")
-    return (convert(field, value[0]), convert(field, value[1]))
+    x, y = validate.pair(value, f"potential.{field}")
+    return (convert(field, x), convert(field, y))
 
 
 def _choice(field: str, value: Any, allowed: tuple[str, ...]) -> str:
-    if value not in allowed:
-        raise _fail(field, f"must be one of {', '.join(allowed)} (got {value!r})")
-    return value
+    return validate.choice(value, f"potential.{field}", allowed)
 
 
 @dataclass(frozen=True)
