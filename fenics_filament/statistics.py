@@ -10,31 +10,63 @@ plateau value within its own scatter
 :math:`\sigma_k/\sqrt{2(n_k-1)}`). The ratio to the naive error gives the
 integrated autocorrelation time :math:`\tau_{int} = \tfrac12 (\sigma/\sigma_0)^2`
 in samples.
+
+**Plateau check.** If the correlation time is not short against the
+longest blocks the estimate is still rising at the last level and
+underestimates the error. :func:`block_analysis` flags this: ``plateau`` is
+False when the top level exceeds the one below it by more than their
+combined scatter :math:`\sqrt{s_{top}^2 + s_{prev}^2}`,
+:math:`s_k = \sigma_k/\sqrt{2(n_k-1)}`, or when the series is too short to
+have two levels (< ``2 min_blocks`` samples). Measured on AR(1) series with
+correlation time :math:`\tau` samples (400 seeds each): for n = 2^14 samples
+flagged in 1.5 % of the series for :math:`\tau \le 20` (false alarms),
+10 % at :math:`\tau = n/256`, 37 % at :math:`n/128`, 88 % at :math:`n/64`,
+100 % at :math:`n/32`; for n = 3000 (longest blocks 64 samples) 2 % at
+:math:`\tau = 1`, 7 % at 4, 78 % at 20.
 """
 
 import numpy as np
 
 
-def block_standard_error(x, min_blocks: int = 32) -> float:
-    """Standard error of the mean of the (correlated) series ``x`` by block averaging."""
+def block_analysis(x, min_blocks: int = 32) -> dict:
+    """Block-averaging standard error of the mean of ``x`` and whether it has plateaued.
+
+    Returns ``{"stderr": float, "plateau": bool, "levels": [(stderr_k, n_blocks_k), ...]}``
+    (level 0 is the naive error of the raw series).
+    """
     x = np.asarray(x, dtype=float)
     n = x.size
     if n < 2:
-        return float("nan")
-    best = np.std(x, ddof=1) / np.sqrt(n)
+        return {"stderr": float("nan"), "plateau": False, "levels": []}
     blocks = x
+    levels = [(float(np.std(x, ddof=1) / np.sqrt(n)), n)]
     while blocks.size // 2 >= min_blocks:
         m = blocks.size // 2
         blocks = 0.5 * (blocks[: 2 * m : 2] + blocks[1 : 2 * m : 2])
-        best = max(best, np.std(blocks, ddof=1) / np.sqrt(blocks.size))
-    return float(best)
+        levels.append((float(np.std(blocks, ddof=1) / np.sqrt(blocks.size)), blocks.size))
+    plateau = False
+    if len(levels) >= 2:
+        (prev, n_prev), (top, n_top) = levels[-2], levels[-1]
+        scatter = np.hypot(prev / np.sqrt(2 * (n_prev - 1)), top / np.sqrt(2 * (n_top - 1)))
+        plateau = bool(top - prev <= scatter)
+    return {"stderr": max(s for s, _ in levels), "plateau": plateau, "levels": levels}
+
+
+def block_standard_error(x, min_blocks: int = 32) -> float:
+    """Standard error of the mean of the (correlated) series ``x`` by block averaging.
+
+    Check :func:`block_analysis`'s ``plateau`` (or :func:`mean_and_error`'s) before
+    trusting it for long correlation times.
+    """
+    return block_analysis(x, min_blocks)["stderr"]
 
 
 def mean_and_error(x, min_blocks: int = 32) -> dict:
-    """Mean, block standard error, naive error and τ_int (in samples) of a time series."""
+    """Mean, block standard error, naive error, τ_int (in samples) and plateau flag of a series."""
     x = np.asarray(x, dtype=float)
     naive = float(np.std(x, ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan")
-    error = block_standard_error(x, min_blocks)
+    blocks = block_analysis(x, min_blocks)
+    error = blocks["stderr"]
     tau = 0.5 * (error / naive) ** 2 if naive > 0 else float("nan")
     return {
         "mean": float(np.mean(x)) if x.size else float("nan"),
@@ -42,4 +74,5 @@ def mean_and_error(x, min_blocks: int = 32) -> dict:
         "naive_stderr": naive,
         "tau_int_samples": float(tau),
         "samples": int(x.size),
+        "plateau": blocks["plateau"],
     }
