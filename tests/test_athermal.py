@@ -20,6 +20,7 @@ from mpi4py import MPI
 
 import numpy as np
 import pytest
+from conftest import strip_timings
 
 from fenics_filament.athermal import run_athermal
 from fenics_filament.cli import main
@@ -100,15 +101,6 @@ def test_summary_contents_and_output(tmp_path):
         assert (tmp_path / f).stat().st_size > 0
 
 
-def _strip(summary):
-    drop = {"wall_time", "total_wall_time", "ranks", "rank"}
-    if isinstance(summary, dict):
-        return {k: _strip(v) for k, v in summary.items() if k not in drop}
-    if isinstance(summary, list):
-        return [_strip(v) for v in summary]
-    return summary
-
-
 @pytest.mark.mpi
 def test_mpi_ranks_do_not_change_the_result(tmp_path):
     path = tmp_path / "scene.toml"
@@ -124,7 +116,7 @@ def test_mpi_ranks_do_not_change_the_result(tmp_path):
         summaries.append(json.loads((out / "summary.json").read_text()))
     assert summaries[1]["ranks"] == 2
     assert sorted({s["rank"] for s in summaries[1]["systems"]}) == [0, 1]
-    assert _strip(summaries[0]) == _strip(summaries[1])
+    assert strip_timings(summaries[0]) == strip_timings(summaries[1])
 
 
 BAD = [

@@ -1,0 +1,17 @@
+"""Helpers shared by the tests (import them: ``from conftest import strip_timings``)."""
+
+#: Keys that differ between otherwise identical runs (timings, rank counts).
+RUN_DEPENDENT = {"ranks", "rank"}
+
+
+def strip_timings(d):
+    """``d`` (a summary or a part of one) without wall times and rank counts, recursively."""
+    if isinstance(d, dict):
+        return {
+            k: strip_timings(v)
+            for k, v in d.items()
+            if "wall_time" not in k and k not in RUN_DEPENDENT
+        }
+    if isinstance(d, list):
+        return [strip_timings(v) for v in d]
+    return d
