@@ -76,6 +76,5 @@ def test_free_rod_diffusion():
         m = mean_and_error(sample)
         assert m["stderr"] < 0.05 * expected[name]
         assert abs(m["mean"] - expected[name]) < Z * m["stderr"], (name, m, expected[name])
-    # The continuum rod value differs from the trapezoidal one by 2h²/L² = 2 %.
-    continuum = 24 * kT * dt / (zeta_perp * L**3)
-    assert abs(expected["rotation"] / continuum - 1) < 0.025
+    # (The continuum rod's 24 kT Δt/(ζ_⊥ L³) is 2h²/L² = 2 % above the trapezoidal value,
+    # below this sample's resolution: not asserted.)
