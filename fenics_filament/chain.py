@@ -70,19 +70,31 @@ def thermal_reference(scene) -> dict | None:
     - ``chain_gibbs``: the same chain's Boltzmann mean (Δt → 0);
     - ``continuum``: equipartition, ΔL_T = Σ k_BT / (2(κ z_n² + τ))
       (:func:`fenics_filament.theory.thermal.thermal_excess_length`), for a
-      pinned–roller filament under a tension τ > 0.
+      pinned–roller filament under a tension τ = ``scene.end_tension`` > 0.
 
     Each includes the static ΔL (the axial stretch −τL0/EA). None for a scene
-    with a potential or at T = 0. Costs one dense generalised eigenproblem of
-    the system's size (about a second at 400 elements).
+    with a potential or at T = 0. The linearised chain has a stationary
+    distribution only if it is stable, so ``{"note": reason}`` (no values)
+    when the supports leave a rigid-body motion free (free–free,
+    pinned–free, roller–free, …) or the stiffness K about the static state
+    is not positive definite (e.g. a roller compressed beyond buckling).
+    Costs one dense generalised eigenproblem of the system's size (about a
+    second at 400 elements).
     """
     from fenics_filament.beam import FilamentSystem
     from fenics_filament.dynamics import BrownianStepper
+    from fenics_filament.scene import _fixes_rigid_motion
     from fenics_filament.static import solve_static
     from fenics_filament.theory import thermal
 
     if scene.potential is not None or scene.environment.temperature == 0 or scene.is_static:
         return None
+    left, right = scene.supports.left, scene.supports.right
+    if not _fixes_rigid_motion(left, right):
+        return {
+            "note": f"no reference: supports left={left.type}, right={right.type} leave a "
+            "rigid-body motion free (no stationary distribution of the linearised chain)"
+        }
     single = scene.filament.__class__(**{**scene.filament.__dict__, "count": 1})
     system = FilamentSystem(single, scene.supports)
     solve_static(system, scene.solver)
@@ -92,6 +104,15 @@ def thermal_reference(scene) -> dict | None:
         system, scene.environment, scene.drag, dt, scene.solver, name="reference"
     )
     K, C, free = stepper.linearisation()
+    try:
+        np.linalg.cholesky(K)
+    except np.linalg.LinAlgError:
+        lowest = float(np.linalg.eigvalsh(K)[0])
+        return {
+            "note": "no reference: the stiffness linearised about the static state is not "
+            f"positive definite (lowest eigenvalue {lowest:.3g}; compressed beyond buckling?)",
+            "static": static,
+        }
     G = excess_length_hessian(system, free)
     out = {
         "static": static,
@@ -100,9 +121,8 @@ def thermal_reference(scene) -> dict | None:
         "chain_gibbs": static + thermal.chain_gibbs_mean_quadratic(K, G, stepper.kT),
         "note": "per filament, V0 = 0, linearised about the static state",
     }
-    right = scene.supports.right
-    tau = right.force[0]
-    if scene.supports.left.type == "pinned" and right.type == "roller" and tau > 0:
+    tau = scene.end_tension
+    if left.type == "pinned" and tau is not None and tau > 0:
         out["continuum"] = static + thermal.thermal_excess_length(
             scene.filament.length, scene.filament.bending_stiffness, tau, stepper.kT
         )

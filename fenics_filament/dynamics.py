@@ -250,7 +250,12 @@ class BrownianStepper:
         self.w_n.x.array[:] = w.x.array
         K = dense(ufl.derivative(self.elastic_form, w))
         C = dense(ufl.derivative(self.drag_form, w)) * float(self.dt.value)
-        fixed = np.concatenate([bc.dof_indices()[0] for bc in self.system.bcs]).astype(int)
+        bcs = self.system.bcs
+        fixed = (
+            np.concatenate([bc.dof_indices()[0] for bc in bcs]).astype(int)
+            if bcs
+            else np.zeros(0, dtype=int)  # free–free: every dof is free
+        )
         free = np.setdiff1d(np.arange(self.size), fixed)
         K = K[np.ix_(free, free)]
         return 0.5 * (K + K.T), C[np.ix_(free, free)], free
