@@ -14,10 +14,12 @@ Files in ``out/`` (docs/dynamics.md, "Output"):
 - ``timeseries/system_KKKK.h5``: ΔL per filament at every step (h5py);
 - ``systems/system_KKKK.json``: the finished system's result (kept across
   interruptions; ``--resume`` skips it);
-- ``checkpoint/system_KKKK.npz``: state, step, ΔL so far and Newton
-  statistics of an unfinished system (written on SIGINT/SIGTERM, on a step
-  that cannot be solved, or when the per-invocation step budget of the
-  ``FENICS_FILAMENT_MAX_STEPS`` environment variable — a test hook — runs out);
+- ``checkpoint/system_KKKK.npz``: state, step, ΔL so far, Newton
+  statistics and the scene fingerprint of an unfinished system, written
+  atomically every :data:`CHECKPOINT_EVERY` steps (so a SIGKILL, OOM kill or
+  node failure loses at most that many steps), on SIGINT/SIGTERM, on a step
+  that cannot be solved, and when the per-invocation step budget of the
+  ``FENICS_FILAMENT_MAX_STEPS`` environment variable — a test hook — runs out;
 - ``field/``: with a potential, system 0's field (``field.xdmf``: V and −∇V on
   the box), its final state (``beam.xdmf``) and ``field.png``;
 - ``xdmf/system_KKKK.xdmf``: final state, and every ``output.every`` steps
@@ -26,6 +28,8 @@ Files in ``out/`` (docs/dynamics.md, "Output"):
   an incomplete one writes ``incomplete.json`` and exits non-zero.
 """
 
+import hashlib
+import json
 import os
 import signal
 import sys
@@ -40,6 +44,7 @@ import numpy as np
 from fenics_filament.beam import FilamentSystem
 from fenics_filament.chain import thermal_reference
 from fenics_filament.dynamics import BrownianStepper, StepFailure, StepStatistics
+from fenics_filament.errors import SceneError
 from fenics_filament.noise import wiener_increment
 from fenics_filament.output import BeamWriter, write_json
 from fenics_filament.scene import Scene
@@ -47,6 +52,70 @@ from fenics_filament.statistics import mean_and_error
 
 #: Environment variable: at most this many time steps per rank and invocation (test hook).
 MAX_STEPS_ENV = "FENICS_FILAMENT_MAX_STEPS"
+
+#: A system's checkpoint is rewritten every this many steps (a constant, not a scene key).
+CHECKPOINT_EVERY = 1000
+
+#: Environment variable overriding :data:`CHECKPOINT_EVERY` (test hook).
+CHECKPOINT_EVERY_ENV = "FENICS_FILAMENT_CHECKPOINT_EVERY"
+
+
+def _resume_scene(scene: Scene) -> dict:
+    """What a checkpoint must agree on to be continued: the scene without ``output``."""
+    resolved = {k: v for k, v in scene.to_dict().items() if k != "output"}
+    return json.loads(json.dumps(resolved, sort_keys=True, default=str))
+
+
+def scene_fingerprint(scene: Scene) -> str:
+    """sha256 of the scene as resolved, minus the ``output`` section (which may change)."""
+    text = json.dumps(_resume_scene(scene), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _flatten(d, prefix="") -> dict:
+    if not isinstance(d, dict):
+        return {prefix: d}
+    out = {}
+    for k, v in d.items():
+        out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+    return out
+
+
+def _changed_keys(stored: dict | None, scene: Scene) -> str:
+    if stored is None:
+        return "no scene recorded"
+    a, b = _flatten(stored), _flatten(_resume_scene(scene))
+    keys = sorted(k for k in a.keys() | b.keys() if a.get(k, None) != b.get(k, None))
+    return " or ".join(keys) if keys else "?"
+
+
+def _stored_scene(path: Path):
+    """(fingerprint, scene dict) recorded in a checkpoint or a system result, or (None, None)."""
+    if path.suffix == ".npz":
+        with np.load(path) as data:
+            if "fingerprint" not in data.files:
+                return None, None
+            return str(data["fingerprint"]), json.loads(str(data["scene"]))
+    result = json.loads(path.read_text())
+    return result.get("scene_fingerprint"), result.get("scene")
+
+
+def check_resumable(scene: Scene, out: Path) -> None:
+    """Raise SceneError unless every checkpoint and system result in ``out`` is ``scene``'s."""
+    fingerprint = scene_fingerprint(scene)
+    files = sorted((out / "checkpoint").glob("system_[0-9][0-9][0-9][0-9].npz")) + sorted(
+        (out / "systems").glob("system_[0-9][0-9][0-9][0-9].json")
+    )
+    for path in files:
+        stored, stored_scene = _stored_scene(path)
+        if stored != fingerprint:
+            what = "checkpoint" if path.suffix == ".npz" else "result"
+            raise SceneError(
+                "--resume",
+                f"{what} in {path.parent} ({path.name}) was written by a different scene "
+                f"({_changed_keys(stored_scene, scene)} changed); start a new --out or rerun "
+                "without --resume",
+            )
 
 
 class Interrupted(Exception):
@@ -119,17 +188,25 @@ def _paths(out: Path, k: int) -> dict:
     }
 
 
-def _save_checkpoint(path: Path, w, step: int, series, stats: StepStatistics, k: int):
+def _save_checkpoint(
+    path: Path, w, step: int, series, stats: StepStatistics, k: int, scene: Scene
+) -> None:
+    """Write the checkpoint atomically: a temporary file, flushed to disk, then renamed."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.stem + ".tmp.npz")
-    np.savez(
-        tmp,
-        state=w,
-        step=step,
-        series=np.asarray(series),
-        stats=np.array([stats.to_dict()[f] for f in _STAT_FIELDS], dtype=np.int64),
-        system=k,
-    )
+    with open(tmp, "wb") as f:
+        np.savez(
+            f,
+            state=w,
+            step=step,
+            series=np.asarray(series),
+            stats=np.array([stats.to_dict()[f] for f in _STAT_FIELDS], dtype=np.int64),
+            system=k,
+            fingerprint=scene_fingerprint(scene),
+            scene=json.dumps(_resume_scene(scene), sort_keys=True),
+        )
+        f.flush()
+        os.fsync(f.fileno())
     os.replace(tmp, path)
 
 
@@ -156,6 +233,7 @@ class _Runner:
         )
         budget = os.environ.get(MAX_STEPS_ENV)
         self.budget = int(budget) if budget else None
+        self.checkpoint_every = int(os.environ.get(CHECKPOINT_EVERY_ENV) or CHECKPOINT_EVERY)
         self.system = FilamentSystem(scene.filament, scene.supports)
         self.coupling = None
         if scene.potential is not None:
@@ -204,7 +282,9 @@ class _Runner:
         try:
             for step in range(first, steps):
                 if self.stop.signal is not None or self.budget == 0:
-                    _save_checkpoint(paths["checkpoint"], system.w.x.array, step, series, stats, k)
+                    _save_checkpoint(
+                        paths["checkpoint"], system.w.x.array, step, series, stats, k, scene
+                    )
                     reason = self.stop.signal or f"{MAX_STEPS_ENV} budget"
                     raise Interrupted(f"system {k} stopped at step {step} ({reason})")
                 saved = system.w.x.array.copy()
@@ -212,9 +292,14 @@ class _Runner:
                 try:
                     stepper.step(step, dW)
                 except StepFailure:
-                    _save_checkpoint(paths["checkpoint"], saved, step, series, stats, k)
+                    _save_checkpoint(paths["checkpoint"], saved, step, series, stats, k, scene)
                     raise
                 series.append(system.excess_length())
+                done = step + 1
+                if done % self.checkpoint_every == 0 and done < steps:
+                    _save_checkpoint(
+                        paths["checkpoint"], system.w.x.array, done, series, stats, k, scene
+                    )
                 if self.budget is not None:
                     self.budget -= 1
                 if writer is not None and (step + 1) % scene.output.every == 0:
@@ -253,6 +338,8 @@ class _Runner:
             "final_excess_length": series[-1].tolist(),
             "newton": stats.to_dict(),
             "wall_time": wall,
+            "scene_fingerprint": scene_fingerprint(scene),
+            "scene": _resume_scene(scene),
         }
         paths["result"].parent.mkdir(parents=True, exist_ok=True)
         write_json(paths["result"], result)
@@ -261,11 +348,26 @@ class _Runner:
 
 
 def _combine(results: list[dict], scene: Scene) -> dict:
-    """Ensemble summary from the per-system results (rank 0)."""
+    """Ensemble summary from the per-system results (rank 0).
+
+    Without a potential every filament is an independent sample, so the
+    ensemble error is the spread of the filament means. With one, the
+    filaments of a system share its realisation of the potential, so the
+    independent samples are the systems: the spread of the per-system means
+    (each the mean over that system's filaments).
+    """
     filaments = [f for r in results for f in r["filaments"]]
     means = np.array([f["mean"] for f in filaments])
     thermal = np.sqrt(np.sum(np.array([f["stderr"] for f in filaments]) ** 2)) / len(means)
-    ensemble = np.std(means, ddof=1) / np.sqrt(len(means)) if len(means) > 1 else float("nan")
+    if scene.potential is not None:
+        samples = np.array([np.mean([f["mean"] for f in r["filaments"]]) for r in results])
+        spread = "spread of the per-system means (mean over a system's filaments, which share "
+        spread += "its potential realisation): thermal + disorder"
+    else:
+        samples = means
+        spread = "spread of the filament means (independent without a potential)"
+    n = len(samples)
+    ensemble = np.std(samples, ddof=1) / np.sqrt(n) if n > 1 else float("nan")
     total = StepStatistics()
     for r in results:
         s = StepStatistics.from_dict(r["newton"])
@@ -278,14 +380,19 @@ def _combine(results: list[dict], scene: Scene) -> dict:
         "mode": "brownian",
         "excess_length": {
             "mean": float(np.mean(means)),
-            "stderr": float(ensemble if len(means) > 1 else thermal),
+            "stderr": float(ensemble if n > 1 else thermal),
             "stderr_thermal": float(thermal),
             "stderr_ensemble": float(ensemble),
             "filaments": len(means),
+            "ensemble_samples": n,
+            "filaments_without_plateau": sum(not f.get("plateau", False) for f in filaments),
             "averaged_steps": scene.time.steps - scene.time.burn_in,
             "note": "after burn-in; stderr_thermal: block averaging of each filament's series "
-            "(time correlation), combined; stderr_ensemble: spread of the filament means "
-            "(thermal + disorder); stderr = stderr_ensemble if > 1 filament",
+            f"(time correlation), combined; stderr_ensemble: {spread}, over "
+            "ensemble_samples; stderr = stderr_ensemble if ensemble_samples > 1, else "
+            "stderr_thermal; filaments_without_plateau: filaments whose block-averaging error "
+            "had not plateaued (correlation time not short against the run: their stderr "
+            "is too small)",
         },
         "filaments": filaments,
         "newton": total.to_dict(),
@@ -311,6 +418,8 @@ def run_brownian(
         for k in mine:
             for p in _paths(out, k).values():
                 p.unlink(missing_ok=True)
+    if resume:
+        check_resumable(scene, out)  # every rank, before any step
     show = progress if progress is not None else sys.stderr.isatty()
     results, status, message, error = [], 0, "", None
     with _StopFlag() as stop:
@@ -320,8 +429,6 @@ def run_brownian(
             for k in mine:
                 paths = _paths(out, k)
                 if resume and paths["result"].exists():
-                    import json
-
                     results.append(json.loads(paths["result"].read_text()))
                     bar.done += scene.time.steps
                     continue
@@ -364,10 +471,19 @@ def run_brownian(
     (out / "incomplete.json").unlink(missing_ok=True)
     results = sorted((r for rs in gathered for r in rs), key=lambda r: r["system"])
     summary = _combine(results, scene)
-    reference = thermal_reference(scene)
-    if reference is not None:
-        mean, err = summary["excess_length"]["mean"], summary["excess_length"]["stderr"]
+    try:  # after the whole run: a failing reference must never cost the summary
+        reference = thermal_reference(scene)
+    except Exception as exc:  # noqa: BLE001
+        reference = {"error": f"thermal_reference failed: {exc!r}"}
+    if reference is not None and "chain_implicit_euler" in reference:
+        mean, err = summary["excess_length"]["mean"], summary["excess_length"]["stderr_thermal"]
         reference["deviation_in_stderr"] = (mean - reference["chain_implicit_euler"]) / err
+        reference["note"] += (
+            "; deviation_in_stderr = (mean - chain_implicit_euler) / stderr_thermal (block "
+            "averaging of every filament's series: better determined than the spread of a "
+            "few filament means, and without a potential the only error)"
+        )
+    if reference is not None:
         summary["theory"] = reference
     summary["wall_time"] = time.perf_counter() - start
     return summary
