@@ -83,10 +83,10 @@ def _flatten(d, prefix="") -> dict:
 
 def _changed_keys(stored: dict | None, scene: Scene) -> str:
     if stored is None:
-        return "no scene recorded"
+        return "no scene fingerprint: an older fenics-filament"
     a, b = _flatten(stored), _flatten(_resume_scene(scene))
     keys = sorted(k for k in a.keys() | b.keys() if a.get(k, None) != b.get(k, None))
-    return " or ".join(keys) if keys else "?"
+    return f"{' or '.join(keys) if keys else 'the scene'} changed"
 
 
 def _stored_scene(path: Path):
@@ -113,7 +113,7 @@ def check_resumable(scene: Scene, out: Path) -> None:
             raise SceneError(
                 "--resume",
                 f"{what} in {path.parent} ({path.name}) was written by a different scene "
-                f"({_changed_keys(stored_scene, scene)} changed); start a new --out or rerun "
+                f"({_changed_keys(stored_scene, scene)}); start a new --out or rerun "
                 "without --resume",
             )
 
