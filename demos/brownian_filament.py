@@ -78,7 +78,7 @@ if MPI.COMM_WORLD.rank == 0:
         f"<ΔL> simulated      = {m['mean']:.5e} ± {m['stderr']:.1e} µm ({m['filaments']} filaments)"
     )
     ref = summary.get("theory")
-    if ref is not None:
+    if ref is not None and "chain_implicit_euler" in ref:
         chain = ref["chain_implicit_euler"]
         print(f"FE chain, implicit Euler at Δt = {scene.time.dt:g}: {chain:.5e} µm")
         print(f"FE chain, Gibbs (Δt → 0):             {ref['chain_gibbs']:.5e} µm")

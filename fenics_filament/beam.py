@@ -43,10 +43,7 @@ def filament_mesh(filament: Filament, comm=MPI.COMM_SELF) -> mesh.Mesh:
     x0 = filament.origin[0]
     s = np.linspace(0.0, filament.length, n + 1)
     points = np.concatenate(
-        [
-            np.column_stack([x0 + s, np.full_like(s, filament.line_y(i))])
-            for i in range(count)
-        ]
+        [np.column_stack([x0 + s, np.full_like(s, filament.line_y(i))]) for i in range(count)]
     )
     cells = np.concatenate(
         [np.column_stack([np.arange(n), np.arange(1, n + 1)]) + i * (n + 1) for i in range(count)]
