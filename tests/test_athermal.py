@@ -73,7 +73,13 @@ def check_against_theory(summary, sigmas=3.0):
 
 @pytest.mark.parametrize("name", ["tension", "bending"])
 def test_ensemble_mean_small(name, tmp_path):
-    """CI: 48 realisations, 50 elements; within 3 SE (SE/mean ≈ 0.15-0.2)."""
+    """CI: 48 realisations, 50 elements; within 3 SE (SE/mean ≈ 0.15-0.2).
+
+    Power: the ensemble check alone only catches a bias above ~50 % of the
+    mean; the sharp part is deterministic, every realisation's FE ΔL against
+    its own linear response to 1e-2 (check_against_theory). The full-size
+    slow test (1024 realisations, SE/mean < 0.06) catches ~15 %.
+    """
     summary = run_athermal(scene(name, 48, 50), tmp_path, MPI.COMM_SELF)
     check_against_theory(summary)
     assert summary["ensemble"]["count"] == 48
