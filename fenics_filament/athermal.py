@@ -38,7 +38,7 @@ import numpy as np
 
 from fenics_filament.beam import FilamentSystem
 from fenics_filament.newton import NewtonFailure
-from fenics_filament.output import write_json
+from fenics_filament.output import gather_systems, write_json
 from fenics_filament.potential_coupling import PotentialCoupling, attach_coupling
 from fenics_filament.potentials import RandomField, sample_field
 from fenics_filament.scene import Scene, Solver
@@ -240,12 +240,11 @@ def run_athermal(scene: Scene, out: Path, comm=MPI.COMM_WORLD) -> dict | None:
     except (Exception, KeyboardInterrupt) as exc:  # every rank reaches the collectives below
         failure = f"rank {comm.rank}: {exc}"
     failures = [f for f in comm.allgather(failure) if f]
-    gathered = comm.gather(results, root=0)
+    systems = gather_systems(comm, results)
     if failures:
         # Keep what is done: the finished systems go to incomplete.json.
         if comm.rank == 0:
-            done = sorted((r for part in gathered for r in part), key=lambda r: r["system"])
-            write_json(out / "incomplete.json", {"messages": failures, "finished_systems": done})
+            write_json(out / "incomplete.json", {"messages": failures, "finished_systems": systems})
         comm.barrier()
         raise SystemExit(
             f"fenics-filament: athermal ensemble stopped ({'; '.join(failures)}); "
@@ -254,7 +253,6 @@ def run_athermal(scene: Scene, out: Path, comm=MPI.COMM_WORLD) -> dict | None:
     if comm.rank != 0:
         return None
     (out / "incomplete.json").unlink(missing_ok=True)
-    systems = sorted((r for part in gathered for r in part), key=lambda r: r["system"])
     geometric = [[f["excess_length_geometric"] for f in s["filaments"]] for s in systems]
     end = [[f["excess_length"] for f in s["filaments"]] for s in systems]
     summary = {

@@ -46,7 +46,7 @@ from fenics_filament.chain import thermal_reference
 from fenics_filament.dynamics import BrownianStepper, StepFailure, StepStatistics
 from fenics_filament.errors import SceneError
 from fenics_filament.noise import wiener_increment
-from fenics_filament.output import BeamWriter, write_json
+from fenics_filament.output import BeamWriter, gather_systems, write_json
 from fenics_filament.scene import Scene
 from fenics_filament.statistics import mean_and_error
 
@@ -447,11 +447,11 @@ def run_brownian(
         bar.close()
     worst = comm.allreduce(status, op=MPI.MAX)
     messages = [m for m in comm.gather(message, root=0) or [] if m]
-    gathered = comm.gather(results, root=0)
+    systems = gather_systems(comm, results)
     if worst:
         text = "; ".join(messages) if comm.rank == 0 else ""
         if comm.rank == 0:
-            done = sorted(r["system"] for rs in gathered for r in rs)
+            done = [r["system"] for r in systems]
             record = {
                 "status": {1: "interrupted", 2: "failed"}.get(worst, "error"),
                 "messages": messages,
@@ -469,8 +469,7 @@ def run_brownian(
     if comm.rank != 0:
         return None
     (out / "incomplete.json").unlink(missing_ok=True)
-    results = sorted((r for rs in gathered for r in rs), key=lambda r: r["system"])
-    summary = _combine(results, scene)
+    summary = _combine(systems, scene)
     try:  # after the whole run: a failing reference must never cost the summary
         reference = thermal_reference(scene)
     except Exception as exc:  # noqa: BLE001

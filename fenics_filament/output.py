@@ -34,6 +34,17 @@ def write_json(path: str | Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
+def gather_systems(comm, results: list[dict]) -> list[dict] | None:
+    """Every rank's per-system results, on rank 0 in system order (None elsewhere).
+
+    Collective: every rank must call it.
+    """
+    gathered = comm.gather(results, root=0)
+    if comm.rank != 0:
+        return None
+    return sorted((r for part in gathered for r in part), key=lambda r: r["system"])
+
+
 class BeamWriter:
     """XDMF time series of displacement and rotation of one system (one process)."""
 

@@ -221,11 +221,8 @@ def excess_length_semiflexible(
         return 0.5 * xi * k**2 / (kappa * z**4 + tau * z**2 + k) ** 2
 
     dis = sum_modes(term, n_max=n_max, return_error=return_error)
-    mho = excess_length_mho(L0, kappa, tau, V0, xi, kT, n_max=n_max, return_error=return_error)
-    zero = 0.5 * xi if include_zero_mode else 0.0
-    if return_error:
-        return dis[0] + mho[0] + zero, dis[1] + mho[1]
-    return dis + mho + zero
+    return _with_thermal_part(dis, L0, kappa, tau, V0, xi, kT, n_max, return_error,
+                              include_zero_mode)  # fmt: skip
 
 
 def excess_length_semiflexible_long(L0, kappa, tau, V0, xi, kT):
@@ -358,6 +355,12 @@ def excess_length_valley_force_controlled(
         return 0.5 * xi * k**2 / ((1 + xi**2 * z**2) * (kappa * z**4 + tau * z**2 + k) ** 2)
 
     dis = sum_modes(term, n_max=n_max, return_error=return_error)
+    return _with_thermal_part(dis, L0, kappa, tau, V0, xi, kT, n_max, return_error,
+                              include_zero_mode)  # fmt: skip
+
+
+def _with_thermal_part(dis, L0, kappa, tau, V0, xi, kT, n_max, return_error, include_zero_mode):
+    """Disorder sum ``dis`` plus the MHO (thermal) excess length and the optional n = 0 term."""
     mho = excess_length_mho(L0, kappa, tau, V0, xi, kT, n_max=n_max, return_error=return_error)
     zero = 0.5 * xi if include_zero_mode else 0.0
     if return_error:
