@@ -215,35 +215,30 @@ class Scene:
 
 
 def _parse_filament(table: dict) -> Filament:
-    p = "filament"
-    _reject_unknown(table, {f.name for f in dataclasses.fields(Filament)}, p)
-    d = Filament()
-    kw = {
-        "length": validate.positive(table.get("length", d.length), f"{p}.length"),
-        "elements": validate.positive_integer(table.get("elements", d.elements), f"{p}.elements"),
-        "youngs_modulus": validate.positive(
-            table.get("youngs_modulus", d.youngs_modulus), f"{p}.youngs_modulus"
-        ),
-        "poisson_ratio": validate.number(
-            table.get("poisson_ratio", d.poisson_ratio), f"{p}.poisson_ratio"
-        ),
-        "area": validate.positive(table.get("area", d.area), f"{p}.area"),
-        "inertia": validate.positive(table.get("inertia", d.inertia), f"{p}.inertia"),
-        "polar_inertia": validate.positive(
-            table.get("polar_inertia", d.polar_inertia), f"{p}.polar_inertia"
-        ),
-        "count": validate.positive_integer(table.get("count", d.count), f"{p}.count"),
-        "spacing": validate.positive(table.get("spacing", d.spacing), f"{p}.spacing"),
-        "origin": validate.vector2(table.get("origin", d.origin), f"{p}.origin"),
-        "line_load": validate.vector2(table.get("line_load", d.line_load), f"{p}.line_load"),
-    }
-    if not -1.0 < kw["poisson_ratio"] < 0.5:
-        raise SceneError(f"{p}.poisson_ratio", f"must lie in (-1, 0.5) (got {kw['poisson_ratio']})")
-    if "shear_correction" in table:
-        kw["shear_correction"] = validate.positive(
-            table["shear_correction"], f"{p}.shear_correction"
+    filament = _parse_simple(
+        Filament,
+        table,
+        "filament",
+        {
+            "length": validate.positive,
+            "elements": validate.positive_integer,
+            "youngs_modulus": validate.positive,
+            "poisson_ratio": validate.number,
+            "area": validate.positive,
+            "inertia": validate.positive,
+            "polar_inertia": validate.positive,
+            "shear_correction": validate.positive,
+            "count": validate.positive_integer,
+            "spacing": validate.positive,
+            "origin": validate.vector2,
+            "line_load": validate.vector2,
+        },
+    )
+    if not -1.0 < filament.poisson_ratio < 0.5:
+        raise SceneError(
+            "filament.poisson_ratio", f"must lie in (-1, 0.5) (got {filament.poisson_ratio})"
         )
-    return Filament(**kw)
+    return filament
 
 
 def _parse_support(table: dict, key: str, default: Support) -> Support:
