@@ -52,15 +52,6 @@ def block_analysis(x, min_blocks: int = 32) -> dict:
     return {"stderr": max(s for s, _ in levels), "plateau": plateau, "levels": levels}
 
 
-def block_standard_error(x, min_blocks: int = 32) -> float:
-    """Standard error of the mean of the (correlated) series ``x`` by block averaging.
-
-    Check :func:`block_analysis`'s ``plateau`` (or :func:`mean_and_error`'s) before
-    trusting it for long correlation times.
-    """
-    return block_analysis(x, min_blocks)["stderr"]
-
-
 def mean_and_error(x, min_blocks: int = 32) -> dict:
     """Mean, block standard error, naive error, τ_int (in samples) and plateau flag of a series."""
     x = np.asarray(x, dtype=float)
