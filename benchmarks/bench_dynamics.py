@@ -13,10 +13,9 @@ import time
 
 import dolfinx_solver  # noqa: F401
 
-from fenics_filament.beam import FilamentSystem
-from fenics_filament.dynamics import BrownianStepper
-from fenics_filament.noise import wiener_increment
-from fenics_filament.scene import scene_from_mapping
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.physics.overdamped import OverdampedStepper
 
 
 def measure(elements, count, steps, dt=0.01, solver=None):
@@ -29,14 +28,14 @@ def measure(elements, count, steps, dt=0.01, solver=None):
         }
     )
     system = FilamentSystem(scene.filament, scene.supports)
-    stepper = BrownianStepper(system, scene.environment, scene.drag, dt, scene.solver)
+    stepper = OverdampedStepper(system, scene.environment, scene.drag, dt, scene.solver)
     warm = steps // 10
     for k in range(warm):
-        stepper.step(k, wiener_increment(0, 0, k, stepper.size, dt))
+        stepper.step(k)
     its0 = stepper.statistics.newton_iterations
     t0 = time.perf_counter()
     for k in range(warm, steps):
-        stepper.step(k, wiener_increment(0, 0, k, stepper.size, dt))
+        stepper.step(k)
     wall = time.perf_counter() - t0
     n = steps - warm
     its = (stepper.statistics.newton_iterations - its0) / n

@@ -17,11 +17,11 @@ import dolfinx.fem.petsc
 import ufl
 from dolfinx import fem
 
-from fenics_filament.beam import FilamentSystem
-from fenics_filament.potential_coupling import PotentialCoupling
+from fenics_filament.fe.coupling import PotentialCoupling
+from fenics_filament.fe.problem import static_residual
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import load_scene
 from fenics_filament.potentials import sample_field
-from fenics_filament.scene import load_scene
-from fenics_filament.static import static_residual
 
 
 def best(fn, repeat=200):

@@ -1,7 +1,7 @@
 """The error Δt costs: implicit Euler's stationary ⟨ΔL⟩ of the FE chain against Δt.
 
 For the main job's filament (the paper's, 400 elements, τ = 1 pN, 293 K) the
-exact implicit-Euler mean of ΔL (fenics_filament.chain.thermal_reference)
+exact implicit-Euler mean of ΔL (fenics_filament.analysis.references.thermal_reference)
 beside the Δt → 0 (Gibbs) value and continuum equipartition, and the cost of
 a run of fixed physical length (steps ∝ 1/Δt; ~2.5 ms per filament-step).
 
@@ -12,8 +12,8 @@ from dataclasses import replace
 
 import dolfinx_solver  # noqa: F401
 
-from fenics_filament.chain import thermal_reference
-from fenics_filament.scene import main_scene
+from fenics_filament.analysis.references import thermal_reference
+from fenics_filament.io.scene import main_scene
 
 scene = main_scene()
 print("| Δt [s] | ⟨ΔL⟩ chain, implicit Euler [µm] | / Gibbs | steps per 30 s of physical time |")

@@ -21,8 +21,8 @@ from pathlib import Path
 import dolfinx_solver  # noqa: F401  (before dolfinx)
 from mpi4py import MPI
 
-from fenics_filament.run import run_scene
-from fenics_filament.scene import load_scene
+from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.io.scene import load_scene
 
 # ## The scene
 # A TOML file holds everything: filament, supports (pinned left, roller with the
@@ -41,11 +41,12 @@ scene = replace(scene, ensemble=replace(scene.ensemble, systems=args.systems))
 
 # ## Solve
 # ``run_scene`` dispatches a static scene with a potential to
-# ``fenics_filament.athermal.run_athermal``: systems round-robin over the ranks,
+# the athermal task (``fenics_filament.ensemble.tasks.AthermalTask``): systems
+# round-robin over the ranks,
 # each on its own process; the potential term (trapezoidal rule at the nodes,
 # Hessian in the Jacobian) is refreshed before every residual evaluation.
 
-summary = run_scene(scene, args.out, MPI.COMM_WORLD)
+summary = run_scene(scene, args.out, MPI.COMM_WORLD, overwrite=True)
 
 # ## Compare with the theory
 if summary is not None:

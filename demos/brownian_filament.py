@@ -24,8 +24,8 @@ from dataclasses import replace
 import dolfinx_solver  # noqa: F401  (before dolfinx)
 from mpi4py import MPI
 
-from fenics_filament.run import run_scene
-from fenics_filament.scene import load_scene, scene_from_mapping
+from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.io.scene import load_scene, scene_from_mapping
 
 parser = argparse.ArgumentParser(description=__doc__)
 parser.add_argument("--scene", default=None, help="scene TOML (default: the small one below)")
@@ -59,14 +59,15 @@ scene = replace(scene, ensemble=replace(scene.ensemble, systems=args.systems))
 # ## The run
 # ``run_scene`` spreads the systems over the MPI ranks, writes the ΔL time
 # series (``timeseries/*.h5``), the final states (``xdmf/``) and
-# ``summary.json``; it can be interrupted (Ctrl-C) and continued with
-# ``fenics-filament run SCENE --out DIR --resume``.
+# ``summary.json``; it replaces the results of an earlier run of this demo
+# (``overwrite``). From the command line the same run can be interrupted
+# (Ctrl-C) and continued with ``fenics-filament run SCENE --out DIR --resume``.
 
-summary = run_scene(scene, args.out, comm=MPI.COMM_WORLD, progress=None)
+summary = run_scene(scene, args.out, comm=MPI.COMM_WORLD, overwrite=True)
 
 # ## The reference
 # Without a potential the summary carries the analytic references
-# (``fenics_filament.chain.thermal_reference``): the exact stationary mean of
+# (``fenics_filament.analysis.references.thermal_reference``): the exact stationary mean of
 # ΔL for the FE chain linearised about the static state, *with* implicit
 # Euler's finite-Δt bias kT/(λ(1 + λΔt/2)) per mode
 # (theory.thermal.implicit_euler_mean_quadratic), its Δt → 0 (Gibbs) value,

@@ -9,5 +9,27 @@ class SceneError(ValueError):
     """
 
     def __init__(self, field: str, message: str):
-        self.field = field
+        self.field, self.message = field, message
         super().__init__(f"{field}: {message}")
+
+    def __reduce__(self):  # picklable, so that MPI can pass it between ranks
+        return (self.__class__, (self.field, self.message))
+
+
+class RunIncomplete(RuntimeError):
+    """A run that stopped before every system finished (interrupted or failed).
+
+    What is finished is kept (``systems/``), unfinished Brownian systems have
+    checkpoints, and ``incomplete.json`` in ``out`` says what is left;
+    ``--resume`` continues.
+    """
+
+    def __init__(self, status: str, message: str, out):
+        self.status, self.message, self.out = status, message, out
+        super().__init__(
+            f"run {status} ({message or 'see incomplete.json'}); finished systems and "
+            f"checkpoints kept in {out}, continue with --resume"
+        )
+
+    def __reduce__(self):
+        return (self.__class__, (self.status, self.message, self.out))

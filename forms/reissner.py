@@ -2,7 +2,7 @@ r"""Planar geometrically exact Reissner beam: the weak forms, in pure UFL.
 
 Nothing here knows about a mesh, a solver or a scene: every function takes
 UFL objects (coefficients, test functions, constants, measures) and returns
-UFL expressions or forms. The FE side (:mod:`fenics_filament.beam`) builds
+UFL expressions or forms. The FE side (:mod:`fenics_filament.fe.system`) builds
 the spaces and the measures and hands them in.
 
 Kinematics (SPEC.md, "The filament"). The reference configuration is

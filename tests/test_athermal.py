@@ -22,9 +22,9 @@ import numpy as np
 import pytest
 from conftest import strip_timings
 
-from fenics_filament.athermal import run_athermal
 from fenics_filament.cli import main
-from fenics_filament.scene import load_scene, scene_from_mapping
+from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.io.scene import load_scene, scene_from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "demos" / "scenes"
@@ -80,7 +80,7 @@ def test_ensemble_mean_small(name, tmp_path):
     its own linear response to 1e-2 (check_against_theory). The full-size
     slow test (1024 realisations, SE/mean < 0.06) catches ~15 %.
     """
-    summary = run_athermal(scene(name, 48, 50), tmp_path, MPI.COMM_SELF)
+    summary = run_scene(scene(name, 48, 50), tmp_path, MPI.COMM_SELF)
     check_against_theory(summary)
     assert summary["ensemble"]["count"] == 48
     assert summary["solver"]["bisections"] == 0
@@ -90,14 +90,14 @@ def test_ensemble_mean_small(name, tmp_path):
 @pytest.mark.parametrize("name", ["tension", "bending"])
 def test_ensemble_mean_full(name, tmp_path):
     """Full size: 1024 realisations, 100 elements (L0/h as the paper's 400 per 20 µm)."""
-    summary = run_athermal(scene(name, 1024, 100, seed=11), tmp_path, MPI.COMM_SELF)
+    summary = run_scene(scene(name, 1024, 100, seed=11), tmp_path, MPI.COMM_SELF)
     check_against_theory(summary)
     e = summary["ensemble"]
     assert e["standard_error"] / e["mean"] < 0.06
 
 
 def test_summary_contents_and_output(tmp_path):
-    summary = run_athermal(scene("bending", 2, 20, xdmf=True), tmp_path, MPI.COMM_SELF)
+    summary = run_scene(scene("bending", 2, 20, xdmf=True), tmp_path, MPI.COMM_SELF)
     assert summary["mode"] == "athermal"
     assert "temperature" in summary["note"]
     paper = summary["theory"]["paper"]

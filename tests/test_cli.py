@@ -73,7 +73,7 @@ def test_a_solve_that_cannot_converge_is_one_clear_line(tmp_path):
     )
     (tmp_path / "out").mkdir()
     (tmp_path / "out" / "summary.json").write_text("{}")
-    run = run_cli(["run", "scene.toml", "--out", "out"], tmp_path)
+    run = run_cli(["run", "scene.toml", "--out", "out", "--overwrite"], tmp_path)
     assert run.returncode == 1
     assert "did not converge" in run.stderr and "Traceback" not in run.stderr
     assert not (tmp_path / "out" / "summary.json").exists()

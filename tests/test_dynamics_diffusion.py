@@ -19,11 +19,10 @@ import dolfinx_solver  # noqa: F401
 
 import numpy as np
 
-from fenics_filament.beam import FilamentSystem
-from fenics_filament.dynamics import BrownianStepper
-from fenics_filament.noise import wiener_increment
-from fenics_filament.scene import scene_from_mapping
-from fenics_filament.statistics import mean_and_error
+from fenics_filament.analysis.statistics import mean_and_error
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.physics.overdamped import OverdampedStepper
 
 Z = 4.0
 
@@ -39,7 +38,7 @@ def test_free_rod_diffusion():
         }
     )
     system = FilamentSystem(scene.filament, scene.supports)
-    stepper = BrownianStepper(system, scene.environment, scene.drag, dt, scene.solver, seed=seed)
+    stepper = OverdampedStepper(system, scene.environment, scene.drag, dt, scene.solver, seed=seed)
     zeta_par, zeta_perp, zeta_rot = stepper.zeta
     kT, h = stepper.kT, L / n
     V, _ = system.W.sub(0).collapse()
@@ -58,7 +57,7 @@ def test_free_rod_diffusion():
     par, perp, rot = [], [], []
     com, phi = centre_and_angle()
     for k in range(steps):
-        stepper.step(k, wiener_increment(seed, 0, k, stepper.size, dt))
+        stepper.step(k)
         new_com, new_phi = centre_and_angle()
         t = np.array([np.cos(phi), np.sin(phi)])
         d = new_com - com

@@ -12,13 +12,12 @@ import dolfinx_solver  # noqa: F401
 import numpy as np
 import pytest
 
-from fenics_filament.beam import FilamentSystem
-from fenics_filament.chain import excess_length_hessian, sine_mode_functionals
-from fenics_filament.dynamics import BrownianStepper
-from fenics_filament.noise import wiener_increment
-from fenics_filament.scene import scene_from_mapping
-from fenics_filament.static import solve_static
-from fenics_filament.statistics import mean_and_error
+from fenics_filament.analysis.statistics import mean_and_error
+from fenics_filament.fe.linearisation import excess_length_hessian, sine_mode_functionals
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.physics.overdamped import OverdampedStepper
+from fenics_filament.physics.static import solve_static
 from fenics_filament.theory import thermal
 
 TAU = 1.0  # pN
@@ -40,15 +39,15 @@ def _run(dt, steps, elements=16, length=2.0, seed=3, modes=(1, 2, 3)):
     solve_static(system, scene.solver)
     static = system.w.x.array.copy()
     dl_static = system.excess_length()[0]
-    stepper = BrownianStepper(system, scene.environment, scene.drag, dt, scene.solver, seed=seed)
+    stepper = OverdampedStepper(system, scene.environment, scene.drag, dt, scene.solver, seed=seed)
     K, C, free = stepper.linearisation()
     G = excess_length_hessian(system, free)
-    A = sine_mode_functionals(stepper, free, modes)
+    A = sine_mode_functionals(system, free, modes)
     lam, Phi, _ = thermal.implicit_euler_mode_variances(K, C, stepper.kT, dt)
     P = (C @ Phi[:, :3]).T  # C-orthonormal coordinates of the three slowest modes
     dl, un, am = [], [], []
     for k in range(steps):
-        stepper.step(k, wiener_increment(seed, 0, k, stepper.size, dt))
+        stepper.step(k)
         y = (system.w.x.array - static)[free]
         dl.append(system.excess_length()[0])
         un.append(A @ y)

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from fenics_filament.noise import bridge_split, wiener_increment
+from fenics_filament.physics.noise import bridge_split, wiener_increment
 
 
 def test_streams_are_keyed_and_reproducible():

@@ -7,12 +7,12 @@ import dolfinx_solver  # noqa: F401
 import numpy as np
 import pytest
 
-import fenics_filament.brownian as brownian
-from fenics_filament.beam import FilamentSystem
-from fenics_filament.chain import thermal_reference
-from fenics_filament.dynamics import BrownianStepper
-from fenics_filament.run import run_scene
-from fenics_filament.scene import scene_from_mapping
+import fenics_filament.ensemble.tasks as tasks
+from fenics_filament.analysis.references import thermal_reference
+from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.physics.overdamped import OverdampedStepper, StepStatistics
 
 
 def _scene(left, right, force=0.0, steps=10, systems=1, elements=8):
@@ -37,7 +37,7 @@ def _euler_load(scene):
 def test_linearisation_without_boundary_conditions_frees_every_dof():
     scene = _scene("free", "free")
     system = FilamentSystem(scene.filament, scene.supports)
-    stepper = BrownianStepper(system, scene.environment, scene.drag, 0.002, scene.solver)
+    stepper = OverdampedStepper(system, scene.environment, scene.drag, 0.002, scene.solver)
     K, C, free = stepper.linearisation()
     assert np.array_equal(free, np.arange(stepper.size))
     assert K.shape == C.shape == (stepper.size, stepper.size)
@@ -68,7 +68,7 @@ def test_reference_under_compression_below_buckling_has_no_continuum_value():
 
 
 def test_free_free_run_writes_its_summary(tmp_path):
-    summary = run_scene(_scene("free", "free"), tmp_path, progress=False)
+    summary = run_scene(_scene("free", "free"), tmp_path)
     assert (tmp_path / "summary.json").exists()
     assert "rigid-body motion" in summary["theory"]["note"]
     assert summary["newton"]["steps"] == 10
@@ -78,14 +78,14 @@ def test_a_failing_reference_never_costs_the_summary(tmp_path, monkeypatch):
     def broken(scene):
         raise np.linalg.LinAlgError("not positive definite")
 
-    monkeypatch.setattr(brownian, "thermal_reference", broken)
-    summary = run_scene(_scene("pinned", "roller", force=1.0), tmp_path, progress=False)
+    monkeypatch.setattr(tasks, "thermal_reference", broken)
+    summary = run_scene(_scene("pinned", "roller", force=1.0), tmp_path)
     assert (tmp_path / "summary.json").exists()
     assert "not positive definite" in summary["theory"]["error"]
 
 
 def test_deviation_is_in_thermal_standard_errors(tmp_path):
-    summary = run_scene(_scene("pinned", "roller", force=1.0, systems=2), tmp_path, progress=False)
+    summary = run_scene(_scene("pinned", "roller", force=1.0, systems=2), tmp_path)
     m, ref = summary["excess_length"], summary["theory"]
     expected = (m["mean"] - ref["chain_implicit_euler"]) / m["stderr_thermal"]
     assert ref["deviation_in_stderr"] == pytest.approx(expected, rel=1e-12)
@@ -104,18 +104,18 @@ def test_ensemble_error_with_a_potential_is_over_systems():
                 {"mean": m, "stderr": 0.01, "plateau": True},
                 {"mean": m + 0.001, "stderr": 0.01, "plateau": False},
             ],
-            "newton": brownian.StepStatistics().to_dict(),
+            "newton": StepStatistics().to_dict(),
             "wall_time": 0.0,
         }
         for k, m in enumerate([1.0, 2.0, 4.0])
     ]
-    pooled = brownian._combine(results, scene)["excess_length"]
+    pooled = tasks.combine_brownian(results, scene)["excess_length"]
     means = [1.0, 1.001, 2.0, 2.001, 4.0, 4.001]
     assert pooled["stderr_ensemble"] == pytest.approx(np.std(means, ddof=1) / np.sqrt(6))
     assert pooled["ensemble_samples"] == 6
     assert pooled["filaments_without_plateau"] == 3
     with_potential = scene.__class__(**{**scene.__dict__, "potential": object()})
-    by_system = brownian._combine(results, with_potential)["excess_length"]
+    by_system = tasks.combine_brownian(results, with_potential)["excess_length"]
     system_means = [1.0005, 2.0005, 4.0005]
     assert by_system["stderr_ensemble"] == pytest.approx(np.std(system_means, ddof=1) / np.sqrt(3))
     assert by_system["ensemble_samples"] == 3

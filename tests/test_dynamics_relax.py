@@ -4,11 +4,10 @@ import dolfinx_solver  # noqa: F401
 
 import numpy as np
 
-from fenics_filament.beam import FilamentSystem
-from fenics_filament.dynamics import BrownianStepper
-from fenics_filament.noise import wiener_increment
-from fenics_filament.scene import scene_from_mapping
-from fenics_filament.static import solve_static
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.physics.overdamped import OverdampedStepper
+from fenics_filament.physics.static import solve_static
 
 
 def _scene(
@@ -30,11 +29,11 @@ def test_zero_temperature_relaxes_to_static_equilibrium():
     reference = FilamentSystem(scene.filament, scene.supports)
     solve_static(reference, scene.solver)
     system = FilamentSystem(scene.filament, scene.supports)
-    stepper = BrownianStepper(system, scene.environment, scene.drag, scene.time.dt, scene.solver)
+    stepper = OverdampedStepper(system, scene.environment, scene.drag, scene.time.dt, scene.solver)
     assert stepper.thermal is None  # nothing thermal is built at T = 0
     # Slowest mode: λ1 ≈ (κ z1⁴ + τ z1²)/ζ⊥ ≈ 220/s; 200 steps of 2 ms ≈ e^-90.
     for k in range(200):
-        stepper.step(k, None)
+        stepper.step(k)
     scale = np.max(np.abs(reference.w.x.array))
     assert scale > 1e-3  # a real deflection, not the straight state
     assert np.max(np.abs(system.w.x.array - reference.w.x.array)) < 1e-8 * scale
@@ -59,12 +58,11 @@ def test_failed_step_recovers_by_substeps():
         runs = []
         for _ in range(2):
             system = FilamentSystem(scene.filament, scene.supports)
-            stepper = BrownianStepper(
+            stepper = OverdampedStepper(
                 system, scene.environment, scene.drag, dt, scene.solver, seed=1
             )
             for k in range(5):
-                dW = wiener_increment(1, 0, k, stepper.size, dt) if temperature else None
-                stepper.step(k, dW)
+                stepper.step(k)
             runs.append(system.w.x.array.copy())
             stats = stepper.statistics
             assert stats.failed_solves > 0 and stats.refined_steps >= 1 and stats.max_depth >= 1
@@ -80,8 +78,8 @@ def test_failed_step_recovers_by_substeps():
 def test_zero_temperature_in_a_potential_relaxes_to_the_athermal_equilibrium():
     """With the potential coupled (realisation k as in athermal.py), T = 0 dynamics
     ends in the static equilibrium of the athermal solver (weak field: one minimum)."""
-    from fenics_filament.athermal import CoupledStaticSolver
-    from fenics_filament.potential_coupling import PotentialCoupling
+    from fenics_filament.fe.coupling import PotentialCoupling
+    from fenics_filament.physics.athermal import CoupledStaticSolver
     from fenics_filament.potentials import sample_field
 
     scene = scene_from_mapping(
@@ -107,11 +105,11 @@ def test_zero_temperature_in_a_potential_relaxes_to_the_athermal_equilibrium():
     CoupledStaticSolver(reference, field, scene.solver).solve(field)
     system = FilamentSystem(scene.filament, scene.supports)
     coupling = PotentialCoupling(system, field)
-    stepper = BrownianStepper(
+    stepper = OverdampedStepper(
         system, scene.environment, scene.drag, 2e-3, scene.solver, coupling=coupling
     )
     for k in range(200):
-        stepper.step(k, None)
+        stepper.step(k)
     scale = np.max(np.abs(reference.w.x.array[stepper.uy]))
     assert scale > 1e-5
     assert np.max(np.abs(system.w.x.array - reference.w.x.array)) < 1e-6 * scale

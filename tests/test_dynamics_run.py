@@ -111,7 +111,7 @@ def test_interrupted_and_resumed_equals_uninterrupted(reference, tmp_path):
     assert not (out / "incomplete.json").exists()
 
 
-#: Periodic checkpoints every 50 steps in the signal tests (brownian.CHECKPOINT_EVERY_ENV).
+#: Periodic checkpoints every 50 steps in the signal tests (runner.CHECKPOINT_EVERY_ENV).
 EVERY = {"FENICS_FILAMENT_CHECKPOINT_EVERY": "50"}
 LONG = 600  # steps per system: 3 × 600 steps, about 2 s, ≫ the 50 steps to the first checkpoint
 

@@ -1,9 +1,9 @@
-"""Block averaging (fenics_filament.statistics): error bars and the plateau flag on AR(1) series."""
+"""Block averaging (analysis.statistics): error bars and the plateau flag on AR(1) series."""
 
 import numpy as np
 import pytest
 
-from fenics_filament.statistics import block_analysis, mean_and_error
+from fenics_filament.analysis.statistics import block_analysis, mean_and_error
 
 N = 2**14
 

@@ -15,12 +15,13 @@ import numpy as np
 import pytest
 from dolfinx import fem
 
-from fenics_filament.athermal import CoupledStaticSolver
-from fenics_filament.beam import FilamentSystem
-from fenics_filament.potential_coupling import PotentialCoupling, attach_coupling
+from fenics_filament.fe.coupling import PotentialCoupling
+from fenics_filament.fe.problem import static_residual
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import Filament, Solver, Support, Supports
+from fenics_filament.physics.athermal import CoupledStaticSolver
+from fenics_filament.physics.static import StaticSolver
 from fenics_filament.potentials import PotentialParameters, sample_field
-from fenics_filament.scene import Filament, Solver, Support, Supports
-from fenics_filament.static import StaticSolver, static_residual
 from fenics_filament.theory.ensemble import force_modes, linear_response_excess_length
 
 V0_PAPER = 1.0 / 256**2  # pN
@@ -107,18 +108,13 @@ def _solve_with_steps(system, field, with_hessian):
         if iteration > 0:
             steps.append(snes.getSolutionUpdate().norm(PETSc.NormType.INFINITY))
 
-    def configure(problem):
-        attach_coupling(problem, coupling)
-        problem.solver.setMonitor(monitor)
-
     solver = StaticSolver(
         system,
         params,
-        extra=coupling.residual(),
-        # None: UFL's derivative of the term, blind to the Hessian of V
-        extra_jacobian=coupling.jacobian() if with_hessian else None,
-        extra_scale=coupling.scale,
-        configure=configure,
+        coupling,
+        # False: UFL's derivative of the force term, blind to the Hessian of V
+        potential_hessian=with_hessian,
+        monitor=monitor,
     )
     result = solver.solve()
     return result.newton_iterations, steps

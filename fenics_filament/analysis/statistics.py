@@ -67,3 +67,26 @@ def mean_and_error(x, min_blocks: int = 32) -> dict:
         "samples": int(x.size),
         "plateau": blocks["plateau"],
     }
+
+
+def ensemble_statistics(values_by_system) -> dict:
+    """Mean, spread and standard error of per-filament values, grouped by system.
+
+    Filaments of one system share a realisation of the potential, so they
+    are not independent samples of the disorder: the standard error is that
+    of the per-system means (``systems`` samples); ``std`` is the spread of
+    all filaments.
+    """
+    values = np.asarray(values_by_system, dtype=float)  # (systems, filaments)
+    n_systems = values.shape[0]
+    system_means = values.mean(axis=1)
+    nan = float("nan")
+    return {
+        "count": int(values.size),
+        "systems": int(n_systems),
+        "mean": float(values.mean()),
+        "std": float(np.std(values, ddof=1)) if values.size > 1 else nan,
+        "standard_error": float(np.std(system_means, ddof=1) / np.sqrt(n_systems))
+        if n_systems > 1
+        else nan,
+    }

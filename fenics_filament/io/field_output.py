@@ -16,7 +16,7 @@ from mpi4py import MPI
 import numpy as np
 from dolfinx import fem, io, mesh
 
-from fenics_filament.output import BeamWriter
+from fenics_filament.io.output import BeamWriter
 
 #: Mesh cells per shortest wavelength of the field, and the cap per box side.
 CELLS_PER_WAVELENGTH = 8

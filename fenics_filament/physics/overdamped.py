@@ -1,20 +1,18 @@
-r"""Implicit Euler time stepping of the overdamped Brownian Reissner beam.
+r"""Time stepping of the overdamped Brownian Reissner beam.
 
-One :class:`BrownianStepper` per filament system. It builds the residual of
-docs/dynamics.md Eq. (D1) once,
-
-.. math::
-    F(w; w_n, \mathbf f_{th}) = \text{drag}(w - w_n)/\Delta t + \delta\Pi_{int}
-    - \delta\Pi_{ext} + \delta\Pi_V - \text{thermal},
-
+One :class:`OverdampedStepper` per filament system. Its Newton problem (the
+residual of docs/dynamics.md Eq. (D1), the tangent and the SNES hooks) comes
+from the problem builder, :func:`fenics_filament.fe.problem.overdamped_problem`,
 with every parameter a :class:`dolfinx.fem.Constant` (Δt, the drag
 coefficients) or a :class:`dolfinx.fem.Function` (the start-of-step state
 ``w_n``, the nodal thermal load), so that one compiled form and one
-PETSc SNES serve every step, substep and system of the same shape.
+PETSc SNES serve every step, substep and system of the same shape. The
+stepper owns its thermal noise (:class:`~fenics_filament.physics.noise.ThermalNoise`:
+seed, system index, Δt) and draws each step's increment itself.
 
 A step whose Newton solve fails is retried on two half steps whose thermal
 impulses refine the same Wiener increment by a Brownian bridge
-(:func:`fenics_filament.noise.bridge_split`, Eq. (D8)), recursively up to
+(:func:`fenics_filament.physics.noise.bridge_split`, Eq. (D8)), recursively up to
 ``max_depth`` levels; then :class:`StepFailure` names the system, step and
 residual.
 """
@@ -23,14 +21,15 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import ufl
-from dolfinx import default_scalar_type, fem
+from dolfinx import fem
 
-from fenics_filament.beam import FilamentSystem
-from fenics_filament.chain import dense
-from fenics_filament.forms import brownian
-from fenics_filament.newton import NewtonFailure, nonlinear_problem, solve_checked
-from fenics_filament.noise import bridge_split
-from fenics_filament.scene import Drag, Environment, Filament, Solver
+from fenics_filament.fe.coupling import PotentialCoupling
+from fenics_filament.fe.linearisation import dense
+from fenics_filament.fe.newton import NewtonFailure, solve_checked
+from fenics_filament.fe.problem import free_dofs, overdamped_problem
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import Drag, Environment, Filament, Solver
+from fenics_filament.physics.noise import ThermalNoise
 from fenics_filament.units import thermal_energy
 
 
@@ -79,7 +78,7 @@ class StepStatistics:
         return cls(**{k: int(d[k]) for k in asdict(cls()).keys()})
 
 
-class BrownianStepper:
+class OverdampedStepper:
     """Implicit Euler steps of ``system`` (docs/dynamics.md, Eqs. (D1)–(D8)).
 
     Parameters
@@ -88,9 +87,9 @@ class BrownianStepper:
     environment, drag: temperature, viscosity and drag coefficients (scene sections).
     dt: the time step [s].
     params: Newton settings.
-    coupling: optional potential coupling (``residual()``, ``jacobian()``,
-        ``update(x)``; see :mod:`fenics_filament.potential_coupling`).
-    seed, system_index: key of the random streams (only for substep bridges).
+    coupling: optional potential coupling.
+    seed, system_index: the key of the thermal noise (``ensemble.seed`` and
+        the system); :meth:`set_system` changes the system.
     max_depth: how many times a failed step may be bisected.
     """
 
@@ -101,74 +100,46 @@ class BrownianStepper:
         drag: Drag,
         dt: float,
         params: Solver,
-        coupling=None,
+        coupling: PotentialCoupling | None = None,
         seed: int = 0,
         system_index: int = 0,
         max_depth: int = 6,
-        name: str = "brownian",
+        name: str = "overdamped",
     ):
         self.system = system
-        self.seed, self.system_index, self.max_depth = seed, system_index, max_depth
+        self.max_depth = max_depth
         self.step_size = dt
-        msh, W = system.mesh, system.W
-
-        def constant(value):
-            return fem.Constant(msh, default_scalar_type(value))
-
-        zeta = drag_coefficients(drag, environment, system.filament)
-        self.zeta = zeta
-        self.zeta_parallel, self.zeta_perpendicular, self.zeta_rotational = map(constant, zeta)
-        self.dt = constant(dt)
+        self.zeta = drag_coefficients(drag, environment, system.filament)
         self.kT = thermal_energy(environment.temperature)
-        self.w_n = fem.Function(W, name="previous_state")
-        self.w_n.x.array[:] = system.w.x.array
-
-        # Residual, Eq. (D1).
-        u, theta = system.split()
-        u_n, theta_n = system.split(self.w_n)
-        v, eta = system.test_functions()
-        dx = system.dx_nodal
-        self.drag_form = brownian.drag_residual(
-            u, theta, u_n, theta_n, v, eta, self.dt, self.zeta_parallel,
-            self.zeta_perpendicular, self.zeta_rotational, dx,
-        )  # fmt: skip
-        F = self.drag_form + system.elastic_residual()
-        external = system.external_work()
-        if external is not None:
-            F = F - external
-        self.elastic_form = F - self.drag_form  # elastic − external (for linearisation)
-        self.thermal = None
-        if self.kT > 0:
-            self.thermal = fem.Function(W, name="thermal_load")
-            F = F - brownian.thermal_work(self.thermal, v, eta, dx)
-        # Tangent: the drag's (exact; θ_n is data) plus the beam's, either the MIP
-        # tangent of the foundation (section forces updated per iteration, far
-        # fewer iterations after large rotation increments) or UFL's derivative.
-        self.tangent = params.tangent
-        if self.tangent == "mip":
-            J = system.elastic_jacobian() + ufl.derivative(self.drag_form, system.w)
-        else:
-            J = ufl.derivative(F, system.w)
         self.coupling = coupling
-        if coupling is not None:
-            F = F + coupling.residual()
-            J = J + coupling.jacobian()
-        self.F = F
-        self.problem = nonlinear_problem(F, system.w, system.bcs, params, name, J=J)
-        if self.tangent == "mip":
-            system.attach_section_force_update(self.problem)
-        if coupling is not None:
-            from fenics_filament.potential_coupling import attach_coupling
-
-            attach_coupling(self.problem, coupling)
+        built = overdamped_problem(
+            system, self.zeta, dt, params, self.kT > 0, coupling=coupling, name=name
+        )
+        self.problem, self.w_n, self.dt, self.thermal = (
+            built.problem,
+            built.w_n,
+            built.dt,
+            built.thermal,
+        )
+        self._forms = built
 
         # Nodal maps (the system's) and trapezoidal node weights w_i = ∫ φ_i ds (Eq. (D3)).
         self.ux, self.uy, self.th = system.node_dofs.T
-        q = ufl.TestFunction(W)
-        weights = fem.assemble_vector(fem.form((q[0] + q[1] + q[2]) * dx)).array
+        q = ufl.TestFunction(system.W)
+        weights = fem.assemble_vector(fem.form((q[0] + q[1] + q[2]) * system.dx_nodal)).array
         self.node_weight = weights[self.th].copy()
-        self.size = W.dofmap.index_map.size_local * W.dofmap.index_map_bs
+        self.size = system.W.dofmap.index_map.size_local * system.W.dofmap.index_map_bs
+        self.noise = ThermalNoise(seed, system_index, dt, self.size) if self.kT > 0 else None
         self.statistics = StepStatistics()
+
+    @property
+    def system_index(self) -> int:
+        return self.noise.system if self.noise is not None else 0
+
+    def set_system(self, index: int) -> None:
+        """Draw the noise of system ``index`` from now on (the stepper serves many systems)."""
+        if self.noise is not None:
+            self.noise.system = int(index)
 
     # -- thermal load --------------------------------------------------------
 
@@ -206,10 +177,9 @@ class BrownianStepper:
             raise NewtonFailure(self.problem.solver.getOptionsPrefix(), 0, iterations, np.inf)
         return iterations
 
-    def step(self, step: int, dW: np.ndarray | None) -> None:
-        """Advance ``system.w`` by one time step with Wiener increment ``dW`` (None at T = 0)."""
-        if dW is None:
-            dW = np.zeros(self.size)
+    def step(self, step: int) -> None:
+        """Advance ``system.w`` by time step ``step``, with that step's own Wiener increment."""
+        dW = self.noise.increment(step) if self.noise is not None else np.zeros(self.size)
         stats = self.statistics
         before = stats.failed_solves
         self._advance(step, dW, self.step_size, ())
@@ -229,7 +199,10 @@ class BrownianStepper:
             if len(path) >= self.max_depth:
                 raise StepFailure(self.system_index, step, len(path), failure) from failure
             stats.max_depth = max(stats.max_depth, len(path) + 1)
-            first, second = bridge_split(dW, h, self.seed, self.system_index, step, path)
+            if self.noise is None:  # T = 0: the halves of a zero increment
+                first = second = dW
+            else:
+                first, second = self.noise.split(dW, h, step, path)
             self._advance(step, first, h / 2, (*path, 0))
             self._advance(step, second, h / 2, (*path, 1))
             return
@@ -248,14 +221,8 @@ class BrownianStepper:
         """
         w = self.system.w
         self.w_n.x.array[:] = w.x.array
-        K = dense(ufl.derivative(self.elastic_form, w))
-        C = dense(ufl.derivative(self.drag_form, w)) * float(self.dt.value)
-        bcs = self.system.bcs
-        fixed = (
-            np.concatenate([bc.dof_indices()[0] for bc in bcs]).astype(int)
-            if bcs
-            else np.zeros(0, dtype=int)  # free–free: every dof is free
-        )
-        free = np.setdiff1d(np.arange(self.size), fixed)
+        K = dense(ufl.derivative(self._forms.elastic_form, w))
+        C = dense(ufl.derivative(self._forms.drag_form, w)) * float(self.dt.value)
+        free = free_dofs(self.system)
         K = K[np.ix_(free, free)]
         return 0.5 * (K + K.T), C[np.ix_(free, free)], free

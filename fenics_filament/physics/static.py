@@ -8,8 +8,7 @@ Loads are applied in two stages, because the order matters for Newton:
    geometric stiffness, and its linear response to a transverse load can be
    orders of magnitude too large;
 2. the body loads (line load: ``system.body_factor`` from 0 to 1) together
-   with any ``extra`` residual term (e.g. a potential, which enters at full
-   strength).
+   with a potential (its ``scale`` ramped alongside).
 
 Each stage is tried in ``solver.load_increments`` steps; an increment whose
 Newton solve fails is undone and halved, up to ``solver.max_bisections``
@@ -19,11 +18,12 @@ times in a row.
 from dataclasses import asdict, dataclass
 
 import numpy as np
-import ufl
 
-from fenics_filament.beam import FilamentSystem
-from fenics_filament.newton import NewtonFailure, nonlinear_problem, solve_checked
-from fenics_filament.scene import Solver
+from fenics_filament.fe.coupling import PotentialCoupling
+from fenics_filament.fe.newton import NewtonFailure, solve_checked
+from fenics_filament.fe.problem import static_problem
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import Solver
 
 
 @dataclass
@@ -34,17 +34,6 @@ class StaticResult:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-
-def static_residual(system: FilamentSystem, extra=None, end_loads=True, body_loads=True):
-    """Residual of the static problem: internal minus external virtual work (+ extra)."""
-    F = system.elastic_residual()
-    for on, work in ((end_loads, system.end_load_work()), (body_loads, system.body_load_work())):
-        if on and work is not None:
-            F = F - work
-    if extra is not None:
-        F = F + extra
-    return F
 
 
 def ramp(problem, factors, system: FilamentSystem, params: Solver, result: StaticResult) -> None:
@@ -83,46 +72,14 @@ def ramp(problem, factors, system: FilamentSystem, params: Solver, result: Stati
             raise FloatingPointError("static solve produced a non-finite state")
 
 
-def static_problem(
-    system: FilamentSystem,
-    params: Solver,
-    name,
-    extra=None,
-    extra_jacobian=None,
-    end_loads=True,
-    body_loads=True,
-):
-    """The nonlinear problem of the static equilibrium.
-
-    The loads are dead, so the tangent is the beam's (``params.tangent``:
-    the MIP tangent :meth:`FilamentSystem.elastic_jacobian`, or UFL's
-    derivative of the residual) plus that of ``extra``: ``extra_jacobian``
-    when given (for terms whose state dependence UFL cannot see), else UFL's
-    derivative of ``extra``.
-    """
-    F = static_residual(system, extra, end_loads=end_loads, body_loads=body_loads)
-    if params.tangent == "consistent":
-        J = ufl.derivative(system.elastic_residual(), system.w, ufl.TrialFunction(system.W))
-    else:
-        J = system.elastic_jacobian()
-    if extra_jacobian is not None:
-        J = J + extra_jacobian
-    elif extra is not None:
-        J = J + ufl.derivative(extra, system.w, ufl.TrialFunction(system.W))
-    problem = nonlinear_problem(F, system.w, system.bcs, params, name, J=J)
-    if params.tangent == "mip":
-        system.attach_section_force_update(problem)
-    return problem
-
-
 class StaticSolver:
     """Static equilibrium of ``system``, compiled once, solvable many times.
 
-    ``extra``/``extra_jacobian``: an additional residual term and its tangent
-    (e.g. a potential); ``extra_scale``: a Constant that multiplies ``extra``
-    and is ramped with the body loads (None: ``extra`` acts at full strength);
-    ``configure(problem)``: called once on the stage-2 problem (e.g. to attach
-    a potential coupling to its SNES).
+    ``coupling``: a potential (:class:`~fenics_filament.fe.coupling.PotentialCoupling`)
+    whose ``scale`` is ramped with the body loads in stage 2;
+    ``potential_hessian``: use the potential's Hessian in the tangent (the
+    consistent linearisation; False only to measure what it buys);
+    ``monitor(snes, iteration, norm)``: a SNES monitor on the stage-2 problem.
 
     Every :meth:`solve` starts from the same state: the equilibrium under the
     end loads alone (stage 1, computed once from the state ``system.w`` holds
@@ -135,26 +92,25 @@ class StaticSolver:
         self,
         system: FilamentSystem,
         params: Solver,
-        extra=None,
-        extra_jacobian=None,
-        extra_scale=None,
-        configure=None,
+        coupling: PotentialCoupling | None = None,
+        potential_hessian: bool = True,
+        monitor=None,
         name: str = "static",
     ):
         self.system = system
         self.params = params
         has_end = system.end_load_work() is not None
-        has_body = system.body_load_work() is not None or extra is not None
+        has_body = system.body_load_work() is not None or coupling is not None
         self.stage1 = (
             static_problem(system, params, f"{name}_ends", body_loads=False)
             if has_end and has_body
             else None
         )
-        self.problem = static_problem(system, params, name, extra, extra_jacobian)
-        if configure is not None:
-            configure(self.problem)
+        self.problem = static_problem(
+            system, params, name, coupling, potential_hessian=potential_hessian, monitor=monitor
+        )
         if has_body:
-            self.factors = [system.body_factor] + ([extra_scale] if extra_scale is not None else [])
+            self.factors = [system.body_factor] + ([coupling.scale] if coupling else [])
         else:
             self.factors = [system.load_factor]
         self.prestate_result = StaticResult()
@@ -184,15 +140,14 @@ class StaticSolver:
 def solve_static(
     system: FilamentSystem,
     params: Solver,
-    extra=None,
-    extra_jacobian=None,
+    coupling: PotentialCoupling | None = None,
     name: str = "static",
 ) -> StaticResult:
     """Solve for equilibrium once, starting from the current ``system.w`` (the initial guess).
 
     See :class:`StaticSolver`; the statistics include both stages.
     """
-    solver = StaticSolver(system, params, extra, extra_jacobian, name=name)
+    solver = StaticSolver(system, params, coupling, name=name)
     solver.prestate()
     result = solver.solve()
     for field in ("increments", "bisections", "newton_iterations"):

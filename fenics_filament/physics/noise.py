@@ -12,7 +12,7 @@ streams").
 The increments are those of a standard Wiener process per degree of
 freedom, :math:`\Delta W \sim N(0, h)` over a (sub)step of length
 :math:`h`. The thermal loads are built from them in
-:mod:`fenics_filament.dynamics` (Eq. (D5) of docs/dynamics.md).
+:mod:`fenics_filament.physics.overdamped` (Eq. (D5) of docs/dynamics.md).
 
 Brownian bridge (Eq. (D8)). Given the increment :math:`\Delta W` over
 :math:`[t, t+h]`, the increment over the first half, conditioned on the
@@ -54,3 +54,24 @@ def bridge_split(
     z = _generator(seed, (_BRIDGE, system, step, code)).standard_normal(dW.shape)
     first = 0.5 * dW + np.sqrt(h / 4.0) * z
     return first, dW - first
+
+
+class ThermalNoise:
+    """The one owner of a trajectory's random numbers: its whole key and its step.
+
+    ``seed`` (``ensemble.seed``), ``system`` (the system index), ``dt`` (the
+    time step) and ``size`` (dofs of the system). :meth:`increment` draws
+    the Wiener increment of a step, :meth:`split` the Brownian-bridge halves
+    of a (sub)step; nothing else in a run draws thermal noise.
+    """
+
+    def __init__(self, seed: int, system: int, dt: float, size: int):
+        self.seed, self.system, self.dt, self.size = int(seed), int(system), float(dt), int(size)
+
+    def increment(self, step: int) -> np.ndarray:
+        """ΔW ~ N(0, dt I) of time step ``step``."""
+        return wiener_increment(self.seed, self.system, step, self.size, self.dt)
+
+    def split(self, dW: np.ndarray, h: float, step: int, path: tuple[int, ...]):
+        """The two halves of the increment ``dW`` over a (sub)step ``h`` (Eq. (D8))."""
+        return bridge_split(dW, h, self.seed, self.system, step, path)

@@ -8,7 +8,7 @@ over the elements of a 400-element filament.
 
 Unknowns are P1 (u_x, u_y, θ) in one blocked space. The pieces of the
 weak form come from :mod:`fenics_filament.forms.reissner`; the solvers in
-:mod:`fenics_filament.static` (and the dynamics) put them together.
+:mod:`fenics_filament.fe.problem` puts them together.
 """
 
 from dataclasses import dataclass
@@ -21,7 +21,7 @@ import ufl
 from dolfinx import default_scalar_type, fem, mesh
 
 from fenics_filament.forms import reissner
-from fenics_filament.scene import Filament, Supports
+from fenics_filament.io.scene import Filament, Supports
 
 #: Facet (vertex) tags of the filament ends.
 LEFT, RIGHT = 1, 2
@@ -122,12 +122,12 @@ class FilamentSystem:
         # forces at the integration point and the state they are linearised at.
         S = fem.functionspace(msh, ("DG", 0, (2,)))
         self.section_forces = fem.Function(S, name="section_forces")
-        self._mip_base = fem.Function(self.W)
-        self._mip_step = fem.Function(self.W)
-        u_base, theta_base = self.split(self._mip_base)
+        self.mip_base = fem.Function(self.W)
+        self.mip_step = fem.Function(self.W)
+        u_base, theta_base = self.split(self.mip_base)
         self._mip_forces = fem.Expression(
             reissner.linearised_section_forces(
-                u_base, theta_base, self._mip_base, self._mip_step, self.t0, self.EA, self.GAs
+                u_base, theta_base, self.mip_base, self.mip_step, self.t0, self.EA, self.GAs
             ),
             S.element.interpolation_points,
         )
@@ -232,7 +232,8 @@ class FilamentSystem:
     def elastic_jacobian(self):
         """Tangent of :meth:`elastic_residual` for the MIP Newton method.
 
-        Use it with :meth:`attach_section_force_update` on the problem; the
+        :func:`fenics_filament.fe.problem.newton_problem` attaches the section
+        force update it needs (:meth:`update_section_forces`); the
         converged solution is the same as with UFL's derivative, reached in a
         fraction of the iterations after large rotation steps.
         """
@@ -254,26 +255,12 @@ class FilamentSystem:
             self.dx_reduced,
         )
 
-    def attach_section_force_update(self, problem) -> None:
-        """Update the MIP section forces at the start of every Newton iteration.
+    def update_section_forces(self) -> None:
+        """MIP section forces from the strains at ``mip_base`` linearised by ``mip_step``.
 
-        Registered as the SNES update hook, which PETSc calls with the
-        current iterate before it assembles the Jacobian. Iteration 0 takes
-        the forces of the initial guess; iteration k those of the linearised
-        strains of step k.
+        Called by the SNES update hook of :mod:`fenics_filament.fe.problem`.
         """
-
-        def update(snes, iteration):
-            x = snes.getSolution().array_r
-            if iteration == 0:
-                self._mip_base.x.array[:] = x
-                self._mip_step.x.array[:] = 0.0
-            else:
-                self._mip_step.x.array[:] = x - self._mip_base.x.array
-            self.section_forces.interpolate(self._mip_forces)
-            self._mip_base.x.array[:] = x
-
-        problem.solver.setUpdate(update)
+        self.section_forces.interpolate(self._mip_forces)
 
     def end_load_work(self):
         """Virtual work of the end forces and moments, times ``load_factor``.
@@ -398,3 +385,24 @@ def _vertex_to_geometry(msh: mesh.Mesh) -> np.ndarray:
     for c in range(dofmap.shape[0]):
         out[c_to_v.links(c)] = dofmap[c]
     return out
+
+
+def filament_results(system: FilamentSystem) -> list[dict]:
+    """Per filament: right-end displacement, rotation, excess lengths.
+
+    ``excess_length`` is ΔL = −(u_x(L0) − u_x(0)), which includes the axial
+    stretch; ``excess_length_geometric`` the contour length minus the
+    end-to-end projection (the inextensible theory's ΔL).
+    """
+    right = system.end_state(system.right_ends)
+    excess = system.excess_length()
+    geometric = system.geometric_excess_length()
+    return [
+        {
+            "right_end_displacement": [float(ux), float(uy)],
+            "right_end_rotation": float(th),
+            "excess_length": float(dl),
+            "excess_length_geometric": float(dg),
+        }
+        for (ux, uy, th), dl, dg in zip(right, excess, geometric, strict=True)
+    ]

@@ -17,27 +17,22 @@ energy :math:`\sum_i w_i V(\mathbf X_i + \mathbf u_i)` (tested by finite
 differences in ``tests/test_potential_coupling.py``).
 
 Before every residual assembly the Functions are refreshed from the current
-Newton iterate: :func:`attach_coupling` re-registers the SNES function of a
-:class:`dolfinx.fem.petsc.NonlinearProblem` as "``coupling.update(x)``, then
-:func:`dolfinx.fem.petsc.assemble_residual` with the problem's own context".
-SNES evaluates the Jacobian at the point of the last residual evaluation, so
-the Hessian is always the one of the current iterate (the Jacobian callback
-checks it anyway).
+Newton iterate (:meth:`PotentialCoupling.update`): the SNES hook that calls it
+is attached by the problem builder, :mod:`fenics_filament.fe.problem`.
 
 Node ↔ dof maps come from :class:`FilamentSystem` (``node_dofs`` from the
 collapsed component spaces, ``nodes_of`` by coordinates): nothing assumes an
 interleaved layout of W. The system's mesh lives on one process (``COMM_SELF``,
-see :mod:`fenics_filament.beam`).
+see :mod:`fenics_filament.fe.system`).
 """
 
 from mpi4py import MPI  # noqa: F401  (loads MPI before dolfinx)
 
-import dolfinx.fem.petsc
 import numpy as np
 import ufl
 from dolfinx import default_scalar_type, fem
 
-from fenics_filament.beam import FilamentSystem
+from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.forms import potential as potential_forms
 from fenics_filament.potentials import RandomField
 
@@ -114,30 +109,3 @@ class PotentialCoupling:
         """``scale ∫ V(r) ds`` (trapezoidal rule) at the current state ``system.w``."""
         self.update(self.system.w.x.array)
         return float(fem.assemble_scalar(self._energy))
-
-
-def attach_coupling(problem, coupling: PotentialCoupling) -> None:
-    """Make ``problem``'s SNES refresh ``coupling`` before every residual assembly.
-
-    Composition: the registered residual callback and its context are read back
-    from the SNES and wrapped; the Jacobian callback is wrapped the same way
-    (a no-op unless the iterate changed since the last residual).
-    """
-    snes = problem.solver
-    b, (function, _, f_kwargs) = snes.getFunction()
-    A, P, (jacobian, _, j_kwargs) = snes.getJacobian()
-    f_kwargs, j_kwargs = dict(f_kwargs or {}), dict(j_kwargs or {})
-    assemble_residual = dolfinx.fem.petsc.assemble_residual
-    if function is not assemble_residual:
-        assemble_residual = function  # already wrapped or custom: compose with it
-
-    def residual(snes_, x, b_):
-        coupling.update(x)
-        assemble_residual(snes_, x, b_, **f_kwargs)
-
-    def jacobian_(snes_, x, A_, P_):
-        coupling.update(x)
-        jacobian(snes_, x, A_, P_, **j_kwargs)
-
-    snes.setFunction(residual, b)
-    snes.setJacobian(jacobian_, A, P)

@@ -10,13 +10,14 @@ Defaults are the paper's filament (SPEC.md, "The filament").
 """
 
 import dataclasses
+import json
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from fenics_filament import validation as validate
 from fenics_filament.errors import SceneError
+from fenics_filament.potentials.parameters import PotentialParameters
 
 SUPPORT_TYPES = ("clamped", "pinned", "roller", "free")
 TANGENTS = ("mip", "consistent")
@@ -173,7 +174,7 @@ class Scene:
     filament: Filament = field(default_factory=Filament)
     supports: Supports = field(default_factory=Supports)
     environment: Environment = field(default_factory=Environment)
-    potential: Any = None  # fenics_filament.potentials.parameters.PotentialParameters
+    potential: PotentialParameters | None = None
     drag: Drag = field(default_factory=Drag)
     time: Time | None = None
     solver: Solver = field(default_factory=Solver)
@@ -284,9 +285,6 @@ def _parse_simple(cls, table: dict, prefix: str, checks: dict):
 
 
 def _parse_potential(table: dict):
-    # Imported here: a scene without a potential never touches the module.
-    from fenics_filament.potentials.parameters import PotentialParameters
-
     return PotentialParameters.from_mapping(table)
 
 
@@ -384,7 +382,7 @@ def scene_from_mapping(data: dict) -> Scene:
     return scene
 
 
-def _fixes_rigid_motion(left: Support, right: Support) -> bool:
+def fixes_rigid_motion(left: Support, right: Support) -> bool:
     """Do the two supports remove the three planar rigid-body motions?"""
     types = {left.type, right.type}
     if "clamped" in types:
@@ -415,7 +413,7 @@ def _check_consistency(scene: Scene, tables: dict) -> None:
             )
     if scene.output.every > 0 and not scene.output.xdmf:
         raise SceneError("output.every", "asks for XDMF snapshots but output.xdmf = false")
-    if scene.is_static and not _fixes_rigid_motion(scene.supports.left, scene.supports.right):
+    if scene.is_static and not fixes_rigid_motion(scene.supports.left, scene.supports.right):
         raise SceneError(
             "supports",
             f"a static solve needs supports that fix rigid-body motion "
@@ -466,3 +464,8 @@ MAIN_SCENE = {
 def main_scene() -> Scene:
     """The built-in main job (:data:`MAIN_SCENE`)."""
     return scene_from_mapping(MAIN_SCENE)
+
+
+def scene_json(scene: Scene) -> str:
+    """The scene as resolved, as indented JSON (what ``fenics-filament check`` prints)."""
+    return json.dumps(scene.to_dict(), indent=2, default=str)

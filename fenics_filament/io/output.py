@@ -9,8 +9,6 @@ from mpi4py import MPI
 import numpy as np
 from dolfinx import io
 
-from fenics_filament.beam import FilamentSystem
-
 
 def _jsonable(value):
     if isinstance(value, dict):
@@ -48,7 +46,8 @@ def gather_systems(comm, results: list[dict]) -> list[dict] | None:
 class BeamWriter:
     """XDMF time series of displacement and rotation of one system (one process)."""
 
-    def __init__(self, system: FilamentSystem, path: str | Path):
+    def __init__(self, system, path: str | Path):
+        """``system``: a :class:`~fenics_filament.fe.system.FilamentSystem`."""
         self.system = system
         self.file = io.XDMFFile(MPI.COMM_SELF, str(path), "w")
         self.file.write_mesh(system.mesh)

@@ -12,7 +12,7 @@ from petsc4py import PETSc
 
 import dolfinx.fem.petsc
 
-from fenics_filament.scene import Solver
+from fenics_filament.io.scene import Solver
 
 _counter = itertools.count()
 

@@ -1,0 +1,151 @@
+r"""The references a run is compared with: analytic ⟨ΔL⟩ and the deviation from them.
+
+One module for every reference the summaries carry:
+
+- :func:`thermal_reference`: a Brownian run without a potential — the exact
+  stationary ⟨ΔL⟩ of the time scheme on the linearised FE chain, the chain's
+  Gibbs value and continuum equipartition;
+- :func:`athermal_reference`: an athermal ensemble in a quenched potential —
+  the theory module's exact mode sum for the sampled ensemble, beside the
+  paper's printed limits;
+- :func:`deviation`: (measured − reference) in units of an error bar.
+
+Only the theory module (:mod:`fenics_filament.theory`) computes; this module
+assembles the FE chain the stepper really solves and feeds it in.
+"""
+
+import dataclasses
+
+import numpy as np
+
+from fenics_filament.fe.linearisation import excess_length_hessian
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import Scene, fixes_rigid_motion
+from fenics_filament.physics.athermal import THEORY_MODES
+from fenics_filament.physics.overdamped import OverdampedStepper
+from fenics_filament.physics.static import solve_static
+from fenics_filament.theory import ensemble as theory_ensemble
+from fenics_filament.theory import strong_tension, thermal
+
+
+def deviation(measured: float, reference: float, error: float) -> float:
+    """(measured − reference) / error: the deviation in units of the error bar."""
+    return (measured - reference) / error if error > 0 else float("nan")
+
+
+def thermal_reference(scene) -> dict | None:
+    r"""The analytic ⟨ΔL⟩ a V0 = 0 Brownian run of ``scene`` should reproduce.
+
+    For filaments with no potential, linearised about their static
+    equilibrium (end loads only): ⟨ΔL⟩ per filament from
+
+    - ``chain_implicit_euler``: the exact stationary mean of implicit Euler at
+      the scene's Δt for the FE chain the stepper assembles
+      (:func:`fenics_filament.theory.thermal.implicit_euler_mean_quadratic`),
+      what the run must match within its error bar;
+    - ``chain_gibbs``: the same chain's Boltzmann mean (Δt → 0);
+    - ``continuum``: equipartition, ΔL_T = Σ k_BT / (2(κ z_n² + τ))
+      (:func:`fenics_filament.theory.thermal.thermal_excess_length`), for a
+      pinned–roller filament under a tension τ = ``scene.end_tension`` > 0.
+
+    Each includes the static ΔL (the axial stretch −τL0/EA). None for a scene
+    with a potential or at T = 0. The linearised chain has a stationary
+    distribution only if it is stable, so ``{"note": reason}`` (no values)
+    when the supports leave a rigid-body motion free (free–free,
+    pinned–free, roller–free, …) or the stiffness K about the static state
+    is not positive definite (e.g. a roller compressed beyond buckling).
+    Costs one dense generalised eigenproblem of the system's size (about a
+    second at 400 elements).
+    """
+    if scene.potential is not None or scene.environment.temperature == 0 or scene.is_static:
+        return None
+    left, right = scene.supports.left, scene.supports.right
+    if not fixes_rigid_motion(left, right):
+        return {
+            "note": f"no reference: supports left={left.type}, right={right.type} leave a "
+            "rigid-body motion free (no stationary distribution of the linearised chain)"
+        }
+    single = dataclasses.replace(scene.filament, count=1)
+    system = FilamentSystem(single, scene.supports)
+    solve_static(system, scene.solver)
+    static = float(system.excess_length()[0])
+    dt = scene.time.dt
+    stepper = OverdampedStepper(
+        system, scene.environment, scene.drag, dt, scene.solver, name="reference"
+    )
+    K, C, free = stepper.linearisation()
+    try:
+        np.linalg.cholesky(K)
+    except np.linalg.LinAlgError:
+        lowest = float(np.linalg.eigvalsh(K)[0])
+        return {
+            "note": "no reference: the stiffness linearised about the static state is not "
+            f"positive definite (lowest eigenvalue {lowest:.3g}; compressed beyond buckling?)",
+            "static": static,
+        }
+    G = excess_length_hessian(system, free)
+    out = {
+        "static": static,
+        "chain_implicit_euler": static
+        + thermal.implicit_euler_mean_quadratic(K, C, G, stepper.kT, dt),
+        "chain_gibbs": static + thermal.chain_gibbs_mean_quadratic(K, G, stepper.kT),
+        "note": "per filament, V0 = 0, linearised about the static state",
+    }
+    tau = scene.end_tension
+    if left.type == "pinned" and tau is not None and tau > 0:
+        out["continuum"] = static + thermal.thermal_excess_length(
+            scene.filament.length, scene.filament.bending_stiffness, tau, stepper.kT
+        )
+    return out
+
+
+def convention(params, line_y: float) -> str:
+    """``edge`` (sine box edge, Eq. force-variance), ``bulk`` (sine interior), ``periodic``."""
+    if params.boundary == "periodic":
+        return "periodic"
+    y0, ly = params.origin[1], params.box[1]
+    return "edge" if np.isclose(line_y, y0) or np.isclose(line_y, y0 + ly) else "bulk"
+
+
+def athermal_reference(scene: Scene) -> dict:
+    """Exact mean ΔL of the sampled ensemble per filament line, beside the paper's limits."""
+    f, p = scene.filament, scene.potential
+    tau = scene.end_tension
+    kappa = f.bending_stiffness
+    out = {
+        "bending_stiffness": kappa,
+        "tension": tau,
+        "modes": THEORY_MODES,
+        "method": "theory.ensemble.mean_excess_length: exact finite-mode sum for the "
+        "sampled ensemble (box, cut-off), linear response, thermal part absent",
+    }
+    if tau is None or tau < 0:
+        out["note"] = "theory needs a right roller with tension τ >= 0"
+        return out
+    lines = []
+    for y in (f.line_y(i) for i in range(f.count)):
+        lines.append(
+            {
+                "line_y": y,
+                "convention": convention(p, y),
+                "mean_excess_length": theory_ensemble.mean_excess_length(
+                    p, f.length, kappa, tau, THEORY_MODES, line_y=y, x_start=f.origin[0]
+                ),
+            }
+        )
+    out["lines"] = lines
+    out["mean_excess_length"] = float(np.mean([line["mean_excess_length"] for line in lines]))
+    if p.kind == "force_controlled":
+        V0, xi, L0 = p.amplitude, p.correlation_length, f.length
+        paper = {"convention": "edge (sine box edge, continuum Ly → ∞, no cut-off)"}
+        paper["exact_sum_continuum"] = strong_tension.excess_length_strong_tension(
+            L0, kappa, tau, V0, xi, convention="box-edge"
+        )
+        if tau > 0:
+            paper["equation"] = "Delta-L-large-tension"
+            paper["limit"] = strong_tension.excess_length_large_tension(L0, tau, V0, xi)
+        else:
+            paper["equation"] = "Delta-L-large-bending"
+            paper["limit"] = strong_tension.excess_length_large_bending(L0, kappa, V0, xi)
+        out["paper"] = paper
+    return out

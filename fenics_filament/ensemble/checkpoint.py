@@ -1,0 +1,175 @@
+"""Checkpoints and results on disk: what a run may continue, and the scene fingerprint.
+
+Layout of a results folder ``out/`` (one per run, or per slice of systems):
+
+- ``systems/system_KKKK.json``: the finished system's result, with the
+  fingerprint of the scene that made it (``--resume`` skips it);
+- ``checkpoint/system_KKKK.npz``: an unfinished Brownian system (state, next
+  step, ΔL so far, Newton statistics, fingerprint), written atomically;
+- ``incomplete.json``: why a run stopped and which systems are finished;
+- ``summary.json``: only for a complete run.
+
+The fingerprint is the sha256 of the scene as resolved without its
+``output`` section (which may change between an interrupted run and its
+resumption). Every file write here is atomic: a temporary file, flushed to
+disk, then renamed, so a crash never leaves half a file.
+"""
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from fenics_filament.errors import SceneError
+from fenics_filament.io.output import write_json
+from fenics_filament.io.scene import Scene
+from fenics_filament.physics.overdamped import StepStatistics
+from fenics_filament.physics.trajectory import Snapshot
+
+#: Files of a results folder that a new run would replace (globs relative to ``out``).
+RESULT_FILES = (
+    "summary.json",
+    "incomplete.json",
+    "systems/system_*.json",
+    "checkpoint/system_*.npz",
+    "timeseries/system_*.h5",
+    "xdmf/*",
+    "field/*",
+    "beam.xdmf",
+    "beam.h5",
+    "field.xdmf",
+    "field.h5",
+    "field.png",
+    "*.png",
+)
+
+
+def existing_results(out: Path) -> list[Path]:
+    """Files in ``out`` that a run writes (a non-empty list: ``out`` holds results)."""
+    out = Path(out)
+    if not out.is_dir():
+        return []
+    found = set()
+    for pattern in RESULT_FILES:
+        found.update(p for p in out.glob(pattern) if p.is_file())
+    return sorted(found)
+
+
+def system_paths(out: Path, k: int) -> dict:
+    name = f"system_{k:04d}"
+    return {
+        "result": out / "systems" / f"{name}.json",
+        "checkpoint": out / "checkpoint" / f"{name}.npz",
+        "timeseries": out / "timeseries" / f"{name}.h5",
+        "xdmf": out / "xdmf" / f"{name}.xdmf",
+    }
+
+
+def resume_scene(scene: Scene) -> dict:
+    """What a checkpoint must agree on to be continued: the scene without ``output``."""
+    resolved = {k: v for k, v in scene.to_dict().items() if k != "output"}
+    return json.loads(json.dumps(resolved, sort_keys=True, default=str))
+
+
+def scene_fingerprint(scene: Scene) -> str:
+    """sha256 of the scene as resolved, minus the ``output`` section (which may change)."""
+    text = json.dumps(resume_scene(scene), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _flatten(d, prefix="") -> dict:
+    if not isinstance(d, dict):
+        return {prefix: d}
+    out = {}
+    for k, v in d.items():
+        out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+    return out
+
+
+def _changed_keys(stored: dict | None, scene: Scene) -> str:
+    if stored is None:
+        return "no scene fingerprint: an older fenics-filament"
+    a, b = _flatten(stored), _flatten(resume_scene(scene))
+    keys = sorted(k for k in a.keys() | b.keys() if a.get(k, None) != b.get(k, None))
+    return f"{' or '.join(keys) if keys else 'the scene'} changed"
+
+
+def _stored_scene(path: Path):
+    """(fingerprint, scene dict) recorded in a checkpoint or a system result, or (None, None)."""
+    if path.suffix == ".npz":
+        with np.load(path) as data:
+            if "fingerprint" not in data.files:
+                return None, None
+            return str(data["fingerprint"]), json.loads(str(data["scene"]))
+    result = json.loads(path.read_text())
+    return result.get("scene_fingerprint"), result.get("scene")
+
+
+def check_resumable(scene: Scene, out: Path) -> None:
+    """Raise SceneError unless every checkpoint and system result in ``out`` is ``scene``'s."""
+    fingerprint = scene_fingerprint(scene)
+    out = Path(out)
+    files = sorted((out / "checkpoint").glob("system_[0-9][0-9][0-9][0-9].npz")) + sorted(
+        (out / "systems").glob("system_[0-9][0-9][0-9][0-9].json")
+    )
+    for path in files:
+        stored, stored_scene = _stored_scene(path)
+        if stored != fingerprint:
+            what = "checkpoint" if path.suffix == ".npz" else "result"
+            raise SceneError(
+                "--resume",
+                f"{what} in {path.parent} ({path.name}) was written by a different scene "
+                f"({_changed_keys(stored_scene, scene)}); start a new --out or rerun "
+                "without --resume",
+            )
+
+
+_STAT_FIELDS = tuple(sorted(StepStatistics().to_dict().keys() - {"iterations_per_step"}))
+
+
+def save_checkpoint(path: Path, snap: Snapshot, k: int, scene: Scene) -> None:
+    """Write the checkpoint of system ``k`` atomically: a temporary file, fsync'd, renamed."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    stats = snap.statistics.to_dict()
+    with open(tmp, "wb") as f:
+        np.savez(
+            f,
+            state=snap.state,
+            step=snap.step,
+            series=np.asarray(snap.series),
+            stats=np.array([stats[name] for name in _STAT_FIELDS], dtype=np.int64),
+            system=k,
+            fingerprint=scene_fingerprint(scene),
+            scene=json.dumps(resume_scene(scene), sort_keys=True),
+        )
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: Path) -> Snapshot:
+    with np.load(path) as data:
+        stats = StepStatistics.from_dict(dict(zip(_STAT_FIELDS, data["stats"], strict=True)))
+        return Snapshot(data["state"].copy(), int(data["step"]), list(data["series"]), stats)
+
+
+def checkpoint_step(path: Path) -> int:
+    """The step a checkpoint continues from."""
+    with np.load(path) as data:
+        return int(data["step"])
+
+
+def save_result(path: Path, result: dict, scene: Scene) -> None:
+    """A finished system's result, with the fingerprint of its scene (atomic)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_json(
+        path,
+        {**result, "scene_fingerprint": scene_fingerprint(scene), "scene": resume_scene(scene)},
+    )
+
+
+def load_result(path: Path) -> dict:
+    return json.loads(Path(path).read_text())

@@ -1,0 +1,367 @@
+r"""What the ensemble runner runs: one task per kind of scene, one result per system.
+
+A task turns the physics (:mod:`fenics_filament.physics`) into per-system
+results and an ensemble summary; the runner (:mod:`fenics_filament.ensemble.runner`)
+deals its systems over MPI ranks, stores each finished system, checkpoints,
+resumes and gathers. Three tasks, chosen by :func:`task_for`:
+
+- :class:`StaticTask`: no ``[time]``, no potential — one static equilibrium;
+- :class:`AthermalTask`: no ``[time]``, a potential — system ``k`` is the
+  static equilibrium in realisation ``k`` (T = 0, "thermal part absent");
+- :class:`BrownianTask`: a ``[time]`` section — system ``k`` is one Brownian
+  trajectory, with or without a potential (realisation ``k``).
+
+Every task has ``systems`` (how many), ``units(k)`` (progress units of one
+system: its time steps, or 1), ``run(k, ctx)`` (the result of system ``k``,
+a JSON-ready dict) and ``summarise(results)`` (rank 0, the summary's
+mode-specific part, references included).
+"""
+
+import time
+
+import h5py
+import numpy as np
+
+from fenics_filament.analysis.references import athermal_reference, deviation, thermal_reference
+from fenics_filament.analysis.statistics import ensemble_statistics, mean_and_error
+from fenics_filament.fe.coupling import PotentialCoupling
+from fenics_filament.fe.system import FilamentSystem, filament_results
+from fenics_filament.io.field_output import write_field_outputs
+from fenics_filament.io.output import BeamWriter
+from fenics_filament.io.scene import Scene
+from fenics_filament.physics.athermal import CoupledStaticSolver, system_result
+from fenics_filament.physics.overdamped import OverdampedStepper, StepFailure, StepStatistics
+from fenics_filament.physics.static import solve_static
+from fenics_filament.physics.trajectory import Trajectory
+from fenics_filament.potentials import sample_field
+
+
+class Interrupted(Exception):
+    """The run was asked to stop (signal or step budget) after a checkpoint."""
+
+
+def task_for(scene: Scene, out):
+    """The task a scene asks for."""
+    if scene.is_static and scene.potential is None:
+        return StaticTask(scene, out)
+    if scene.is_static:
+        return AthermalTask(scene, out)
+    return BrownianTask(scene, out)
+
+
+# ---------------------------------------------------------------- static
+
+
+class StaticTask:
+    """Static equilibrium of one system under its end and body loads."""
+
+    mode = "static"
+
+    def __init__(self, scene: Scene, out):
+        self.scene, self.out, self.systems = scene, out, 1
+
+    def units(self, k: int) -> int:
+        return 1
+
+    def run(self, k: int, ctx) -> dict:
+        scene = self.scene
+        system = FilamentSystem(scene.filament, scene.supports)
+        stats = solve_static(system, scene.solver)
+        if scene.output.xdmf:
+            with BeamWriter(system, self.out / "beam.xdmf") as writer:
+                writer.write(0.0)
+        ctx.progress(1)
+        return {"system": k, "solver": stats.to_dict(), "filaments": filament_results(system)}
+
+    def summarise(self, results: list[dict]) -> dict:
+        (result,) = results
+        return {"mode": "static", "solver": result["solver"], "filaments": result["filaments"]}
+
+
+# ---------------------------------------------------------------- athermal
+
+
+class AthermalTask:
+    """Athermal ensemble: the equilibrium of system ``k`` in realisation ``k`` of the potential.
+
+    **Seed rule**: the fields depend only on ``potential.seed`` and the system
+    index; ``ensemble.seed`` (thermal noise) does not enter. One solver per
+    rank, built on first use, reused for every realisation (the forms compile
+    once); each solve starts from the same stage-1 state, so a system's
+    result depends neither on the rank nor on what the rank solved before.
+    """
+
+    mode = "athermal"
+
+    def __init__(self, scene: Scene, out):
+        self.scene, self.out, self.systems = scene, out, scene.ensemble.systems
+        self.solver = None
+
+    def units(self, k: int) -> int:
+        return 1
+
+    def run(self, k: int, ctx) -> dict:
+        scene = self.scene
+        field = sample_field(scene.potential, k)
+        if self.solver is None:
+            system = FilamentSystem(scene.filament, scene.supports)
+            self.solver = CoupledStaticSolver(system, field, scene.solver)
+        stats = self.solver.solve(field)
+        result = system_result(k, self.solver, scene, stats)
+        result["prestate_solver"] = self.solver.prestate_result.to_dict()
+        if k == 0 and scene.output.xdmf:
+            write_field_outputs(self.solver.coupling, self.out)
+        ctx.progress(1)
+        return result
+
+    def summarise(self, systems: list[dict]) -> dict:
+        scene = self.scene
+        geometric = [[f["excess_length_geometric"] for f in s["filaments"]] for s in systems]
+        end = [[f["excess_length"] for f in s["filaments"]] for s in systems]
+        summary = {
+            "mode": "athermal",
+            "note": "static equilibrium in each realisation (T = 0): environment.temperature "
+            "is not used; fields from SeedSequence([potential.seed, system]); "
+            "ensemble.seed (thermal noise) is not used",
+            "potential_seed": scene.potential.seed,
+            "ensemble_seed_unused": scene.ensemble.seed,
+            "excess_length_definition": {
+                "excess_length": "-u_x(L0) + u_x(0), includes axial stretch",
+                "excess_length_geometric": "contour length - end-to-end x projection "
+                "(inextensible theory's ΔL); used for the statistics",
+            },
+            "ensemble": ensemble_statistics(geometric),
+            "ensemble_end_displacement": ensemble_statistics(end),
+            "theory": athermal_reference(scene),
+            "solver": {
+                "newton_iterations": int(sum(s["solver"]["newton_iterations"] for s in systems)),
+                "increments": int(sum(s["solver"]["increments"] for s in systems)),
+                "bisections": int(sum(s["solver"]["bisections"] for s in systems)),
+                "max_newton_iterations_per_system": int(
+                    max(s["solver"]["newton_iterations"] for s in systems)
+                ),
+            },
+            "prestate_solver": systems[0].get("prestate_solver"),
+            "systems": systems,
+        }
+        t = summary["theory"].get("mean_excess_length")
+        if t is not None and len(systems) > 1:
+            e = summary["ensemble"]
+            e["deviation_from_theory_in_se"] = deviation(e["mean"], t, e["standard_error"])
+        return summary
+
+
+# ---------------------------------------------------------------- Brownian
+
+#: HDF5 time series: units of each dataset (attribute ``units``).
+TIMESERIES_UNITS = {"excess_length": "um", "time": "s"}
+
+
+class BrownianTask:
+    """Brownian trajectories: system ``k`` runs ``time.steps`` steps of its own noise.
+
+    One stepper per rank serves all its systems (the compiled forms and the
+    SNES are reused; the state, the noise key and the field are swapped).
+    Every trajectory starts from the static equilibrium of the end loads.
+    """
+
+    mode = "brownian"
+
+    def __init__(self, scene: Scene, out):
+        self.scene, self.out, self.systems = scene, out, scene.ensemble.systems
+        self._stepper = None
+
+    def units(self, k: int) -> int:
+        return self.scene.time.steps
+
+    def _build(self):
+        scene = self.scene
+        system = FilamentSystem(scene.filament, scene.supports)
+        solve_static(system, scene.solver, name="brownian_start")
+        self.start = system.w.x.array.copy()
+        self.coupling = None
+        if scene.potential is not None:
+            self.coupling = PotentialCoupling(system, sample_field(scene.potential, 0))
+        self._stepper = OverdampedStepper(
+            system,
+            scene.environment,
+            scene.drag,
+            scene.time.dt,
+            scene.solver,
+            coupling=self.coupling,
+            seed=scene.ensemble.seed,
+            max_depth=scene.solver.max_substep_depth,
+        )
+
+    def run(self, k: int, ctx) -> dict:
+        """Advance system ``k`` to the end (or raise Interrupted/StepFailure after a checkpoint)."""
+        if self._stepper is None:
+            self._build()
+        scene, stepper = self.scene, self._stepper
+        system = stepper.system
+        paths = ctx.paths(k)
+        if self.coupling is not None:
+            self.coupling.set_field(sample_field(scene.potential, k))
+        start_wall = time.perf_counter()
+        trajectory = Trajectory(stepper, k, scene.time.steps, self.start)
+        snap = ctx.checkpoint(k)
+        if snap is not None:
+            trajectory.restore(snap)
+            ctx.progress(trajectory.step)
+        first = trajectory.step
+        writer = None
+        every = scene.output.every if scene.output.xdmf else 0
+        if every > 0:
+            paths["xdmf"].parent.mkdir(parents=True, exist_ok=True)
+            name = (
+                paths["xdmf"] if first == 0 else paths["xdmf"].with_stem(f"system_{k:04d}_{first}")
+            )
+            writer = BeamWriter(system, name)
+
+        def on_step(done):
+            ctx.step_done()
+            ctx.progress(1)
+            if writer is not None and done % every == 0:
+                writer.write(done * scene.time.dt)
+
+        try:
+            while not trajectory.done:
+                reason = ctx.stop_reason()
+                if reason is not None:
+                    ctx.save_checkpoint(k, trajectory.snapshot())
+                    raise Interrupted(f"system {k} stopped at step {trajectory.step} ({reason})")
+                until = (trajectory.step // ctx.checkpoint_every + 1) * ctx.checkpoint_every
+                try:
+                    trajectory.advance(
+                        until, should_stop=lambda: ctx.stop_reason() is not None, on_step=on_step
+                    )
+                except StepFailure:
+                    ctx.save_checkpoint(k, trajectory.snapshot())
+                    raise
+                if not trajectory.done and trajectory.step % ctx.checkpoint_every == 0:
+                    ctx.save_checkpoint(k, trajectory.snapshot())
+        finally:
+            if writer is not None:
+                writer.close()
+        return self._finish(k, paths, np.array(trajectory.series), stepper.statistics, start_wall)
+
+    def _finish(self, k, paths, series, stats: StepStatistics, start_wall) -> dict:
+        scene, system = self.scene, self._stepper.system
+        dt, burn = scene.time.dt, scene.time.burn_in
+        paths["timeseries"].parent.mkdir(parents=True, exist_ok=True)
+        with h5py.File(paths["timeseries"], "w") as h5:
+            for name, data in (
+                ("excess_length", series),
+                ("time", dt * np.arange(1, len(series) + 1)),
+            ):
+                h5.create_dataset(name, data=data).attrs["units"] = TIMESERIES_UNITS[name]
+            h5["excess_length"].attrs["description"] = (
+                "excess length -(u_x(L0) - u_x(0)) per filament after each step [steps x filaments]"
+            )
+            h5.attrs.update(
+                {
+                    "system": k,
+                    "seed": scene.ensemble.seed,
+                    "dt": dt,
+                    "burn_in": burn,
+                    "dt_units": "s",
+                }
+            )
+        if scene.output.xdmf and scene.output.every == 0:
+            paths["xdmf"].parent.mkdir(parents=True, exist_ok=True)
+            with BeamWriter(system, paths["xdmf"]) as writer:
+                writer.write(len(series) * dt)
+        if scene.output.xdmf and self.coupling is not None and k == 0:
+            # The paper's Fig. 1 view of system 0 at the end of its run.
+            (self.out / "field").mkdir(parents=True, exist_ok=True)
+            write_field_outputs(self.coupling, self.out / "field")
+        filaments = [
+            {"system": k, "filament": i, **mean_and_error(series[burn:, i])}
+            for i in range(series.shape[1])
+        ]
+        return {
+            "system": k,
+            "filaments": filaments,
+            "final_excess_length": series[-1].tolist(),
+            "newton": stats.to_dict(),
+            "wall_time": time.perf_counter() - start_wall,
+        }
+
+    def summarise(self, results: list[dict]) -> dict:
+        summary = combine_brownian(results, self.scene)
+        try:  # after the whole run: a failing reference must never cost the summary
+            reference = thermal_reference(self.scene)
+        except Exception as exc:  # noqa: BLE001
+            reference = {"error": f"thermal_reference failed: {exc!r}"}
+        if reference is not None and "chain_implicit_euler" in reference:
+            el = summary["excess_length"]
+            reference["deviation_in_stderr"] = deviation(
+                el["mean"], reference["chain_implicit_euler"], el["stderr_thermal"]
+            )
+            reference["note"] += (
+                "; deviation_in_stderr = (mean - chain_implicit_euler) / stderr_thermal (block "
+                "averaging of every filament's series: better determined than the spread of a "
+                "few filament means, and without a potential the only error)"
+            )
+        if reference is not None:
+            summary["theory"] = reference
+        return summary
+
+
+_STAT_FIELDS = tuple(sorted(StepStatistics().to_dict().keys() - {"iterations_per_step"}))
+
+
+def combine_brownian(results: list[dict], scene: Scene) -> dict:
+    """Ensemble summary from the per-system results of a Brownian run (rank 0).
+
+    Without a potential every filament is an independent sample, so the
+    ensemble error is the spread of the filament means. With one, the
+    filaments of a system share its realisation of the potential, so the
+    independent samples are the systems: the spread of the per-system means
+    (each the mean over that system's filaments).
+    """
+    filaments = [f for r in results for f in r["filaments"]]
+    means = np.array([f["mean"] for f in filaments])
+    thermal = np.sqrt(np.sum(np.array([f["stderr"] for f in filaments]) ** 2)) / len(means)
+    if scene.potential is not None:
+        samples = np.array([np.mean([f["mean"] for f in r["filaments"]]) for r in results])
+        spread = "spread of the per-system means (mean over a system's filaments, which share "
+        spread += "its potential realisation): thermal + disorder"
+    else:
+        samples = means
+        spread = "spread of the filament means (independent without a potential)"
+    n = len(samples)
+    ensemble = np.std(samples, ddof=1) / np.sqrt(n) if n > 1 else float("nan")
+    total = StepStatistics()
+    for r in results:
+        s = StepStatistics.from_dict(r["newton"])
+        for f in _STAT_FIELDS:
+            if f.startswith("max_"):
+                setattr(total, f, max(getattr(total, f), getattr(s, f)))
+            else:
+                setattr(total, f, getattr(total, f) + getattr(s, f))
+    return {
+        "mode": "brownian",
+        "excess_length": {
+            "mean": float(np.mean(means)),
+            "stderr": float(ensemble if n > 1 else thermal),
+            "stderr_thermal": float(thermal),
+            "stderr_ensemble": float(ensemble),
+            "filaments": len(means),
+            "ensemble_samples": n,
+            "filaments_without_plateau": sum(not f.get("plateau", False) for f in filaments),
+            "averaged_steps": scene.time.steps - scene.time.burn_in,
+            "note": "after burn-in; stderr_thermal: block averaging of each filament's series "
+            f"(time correlation), combined; stderr_ensemble: {spread}, over "
+            "ensemble_samples; stderr = stderr_ensemble if ensemble_samples > 1, else "
+            "stderr_thermal; filaments_without_plateau: filaments whose block-averaging error "
+            "had not plateaued (correlation time not short against the run: their stderr "
+            "is too small)",
+        },
+        "filaments": filaments,
+        "newton": total.to_dict(),
+        "systems": [
+            {"system": r["system"], "newton": r["newton"], "wall_time": r["wall_time"]}
+            for r in results
+        ],
+    }

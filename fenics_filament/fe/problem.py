@@ -1,0 +1,259 @@
+r"""The problem builder: every residual F, its Newton tangent J and every SNES hook.
+
+One place composes the weak forms of :mod:`fenics_filament.forms` into the
+nonlinear problems the physics solves, and one place attaches what PETSc
+SNES must call during a Newton solve:
+
+- :func:`static_problem`: the equilibrium of a :class:`FilamentSystem`,
+  internal minus external virtual work, plus a potential's virtual work;
+- :func:`overdamped_problem`: one time step of the overdamped Brownian beam
+  (docs/dynamics.md, Eq. (D1)): drag, internal, external, potential and
+  thermal virtual work, with the start-of-step state ``w_n``, the step
+  ``dt`` (a Constant) and the nodal thermal load (a Function) as data, so
+  that one compiled form serves every step, substep and system;
+- :func:`beam_tangent`: the **tangent choice** (``solver.tangent``), written
+  once: the MIP tangent (independent section forces, forms/reissner.py) or
+  UFL's consistent derivative;
+- the **SNES hooks**, all attached by :func:`newton_problem`: the MIP section
+  force update (SNES update hook, before each Jacobian), the potential's
+  refresh from the current iterate (wrapping the residual and Jacobian
+  callbacks), an optional residual monitor, and the project's convergence
+  test (:mod:`fenics_filament.fe.newton`).
+
+Nothing here steps in time or ramps loads: that is the physics layer
+(:mod:`fenics_filament.physics`).
+"""
+
+from dataclasses import dataclass
+
+import dolfinx.fem.petsc
+import numpy as np
+import ufl
+from dolfinx import default_scalar_type, fem
+
+from fenics_filament.fe.coupling import PotentialCoupling
+from fenics_filament.fe.newton import nonlinear_problem
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.forms import overdamped
+from fenics_filament.io.scene import Solver
+
+# -- the tangent choice --------------------------------------------------------
+
+
+def beam_tangent(system: FilamentSystem, tangent: str):
+    """Newton tangent of the beam's internal virtual work: ``"mip"`` or ``"consistent"``."""
+    if tangent == "mip":
+        return system.elastic_jacobian()
+    return ufl.derivative(system.elastic_residual(), system.w, ufl.TrialFunction(system.W))
+
+
+def _add(a, b):
+    return b if a is None else (a if b is None else a + b)
+
+
+# -- static equilibrium --------------------------------------------------------
+
+
+def static_residual(system: FilamentSystem, extra=None, end_loads=True, body_loads=True):
+    """Internal minus external virtual work (+ ``extra``), the static residual."""
+    F = system.elastic_residual()
+    for on, work in ((end_loads, system.end_load_work()), (body_loads, system.body_load_work())):
+        if on and work is not None:
+            F = F - work
+    return F if extra is None else F + extra
+
+
+def static_problem(
+    system: FilamentSystem,
+    params: Solver,
+    name: str,
+    coupling: PotentialCoupling | None = None,
+    end_loads: bool = True,
+    body_loads: bool = True,
+    potential_hessian: bool = True,
+    monitor=None,
+):
+    """The nonlinear problem of the static equilibrium of ``system``.
+
+    The loads are dead, so the tangent is the beam's (:func:`beam_tangent`)
+    plus, with a ``coupling``, the potential's: its Hessian term when
+    ``potential_hessian`` (the consistent linearisation), else UFL's
+    derivative of the force term, which cannot see that ∇V depends on the
+    state (kept to show what the Hessian buys, tests/test_potential_coupling.py).
+    """
+    extra = coupling.residual() if coupling is not None else None
+    F = static_residual(system, extra, end_loads=end_loads, body_loads=body_loads)
+    J = beam_tangent(system, params.tangent)
+    if coupling is not None:
+        J = J + (
+            coupling.jacobian()
+            if potential_hessian
+            else ufl.derivative(extra, system.w, ufl.TrialFunction(system.W))
+        )
+    return newton_problem(system, F, J, params, name, coupling=coupling, monitor=monitor)
+
+
+# -- one overdamped time step --------------------------------------------------
+
+
+@dataclass
+class OverdampedProblem:
+    """The Newton problem of one time step and the data it reads.
+
+    ``w_n`` the start-of-step state, ``dt`` the (sub)step, ``thermal`` the
+    nodal thermal load (None at T = 0: no term is built), ``drag_form`` and
+    ``elastic_form`` (elastic − external virtual work) for the linearisation
+    of the chain.
+    """
+
+    problem: object
+    w_n: fem.Function
+    dt: fem.Constant
+    thermal: fem.Function | None
+    drag_form: ufl.Form
+    elastic_form: ufl.Form
+
+
+def overdamped_problem(
+    system: FilamentSystem,
+    zeta: tuple[float, float, float],
+    dt: float,
+    params: Solver,
+    thermal: bool,
+    coupling: PotentialCoupling | None = None,
+    name: str = "overdamped",
+) -> OverdampedProblem:
+    r"""Implicit Euler step of the overdamped beam, docs/dynamics.md Eq. (D1).
+
+    .. math::
+        F(w; w_n, \mathbf f_{th}) = \text{drag}(w - w_n)/\Delta t + \delta\Pi_{int}
+        - \delta\Pi_{ext} + \delta\Pi_V - \text{thermal} .
+
+    ``zeta`` = (ζ_∥, ζ_⊥, ζ_r) per unit length. The tangent is the drag's
+    (exact: θ_n is data) plus the beam's (:func:`beam_tangent`) plus the
+    potential's Hessian term.
+    """
+    msh, W = system.mesh, system.W
+
+    def constant(value):
+        return fem.Constant(msh, default_scalar_type(value))
+
+    zeta_parallel, zeta_perpendicular, zeta_rotational = map(constant, zeta)
+    dt_c = constant(dt)
+    w_n = fem.Function(W, name="previous_state")
+    w_n.x.array[:] = system.w.x.array
+    u, theta = system.split()
+    u_n, theta_n = system.split(w_n)
+    v, eta = system.test_functions()
+    dx = system.dx_nodal
+    drag = overdamped.drag_residual(
+        u, theta, u_n, theta_n, v, eta, dt_c, zeta_parallel, zeta_perpendicular,
+        zeta_rotational, dx,
+    )  # fmt: skip
+    elastic = system.elastic_residual()
+    external = system.external_work()
+    if external is not None:
+        elastic = elastic - external
+    F = drag + elastic
+    load = None
+    if thermal:
+        load = fem.Function(W, name="thermal_load")
+        F = F - overdamped.thermal_work(load, v, eta, dx)
+    J = ufl.derivative(drag, system.w) + beam_tangent(system, params.tangent)
+    if coupling is not None:
+        F = F + coupling.residual()
+        J = J + coupling.jacobian()
+    problem = newton_problem(system, F, J, params, name, coupling=coupling)
+    return OverdampedProblem(problem, w_n, dt_c, load, drag, elastic)
+
+
+# -- the Newton problem and its hooks ------------------------------------------
+
+
+def newton_problem(
+    system: FilamentSystem,
+    F,
+    J,
+    params: Solver,
+    name: str,
+    coupling: PotentialCoupling | None = None,
+    monitor=None,
+):
+    """A SNES problem for ``F = 0`` with tangent ``J`` and every hook it needs.
+
+    - the MIP section-force update when ``params.tangent == "mip"``;
+    - the potential's refresh before every residual and Jacobian with a ``coupling``;
+    - ``monitor(snes, iteration, norm)`` as the SNES monitor, if given.
+    """
+    problem = nonlinear_problem(F, system.w, system.bcs, params, name, J=J)
+    if params.tangent == "mip":
+        _attach_section_force_update(problem, system)
+    if coupling is not None:
+        _attach_coupling(problem, coupling)
+    if monitor is not None:
+        problem.solver.setMonitor(monitor)
+    return problem
+
+
+def _attach_section_force_update(problem, system: FilamentSystem) -> None:
+    """Update the MIP section forces at the start of every Newton iteration.
+
+    Registered as the SNES update hook, which PETSc calls with the current
+    iterate before it assembles the Jacobian. Iteration 0 takes the forces
+    of the initial guess; iteration k those of the linearised strains of
+    step k (forms/reissner.py, ``elastic_jacobian_mip``).
+    """
+    base, step = system.mip_base, system.mip_step
+
+    def update(snes, iteration):
+        x = snes.getSolution().array_r
+        if iteration == 0:
+            base.x.array[:] = x
+            step.x.array[:] = 0.0
+        else:
+            step.x.array[:] = x - base.x.array
+        system.update_section_forces()
+        base.x.array[:] = x
+
+    problem.solver.setUpdate(update)
+
+
+def _attach_coupling(problem, coupling: PotentialCoupling) -> None:
+    """Make ``problem``'s SNES refresh ``coupling`` before every residual assembly.
+
+    The registered residual callback and its context are read back from the
+    SNES and wrapped; the Jacobian callback is wrapped the same way (a no-op
+    unless the iterate changed since the last residual). SNES evaluates the
+    Jacobian at the point of the last residual, so the Hessian is always the
+    one of the current iterate.
+    """
+    snes = problem.solver
+    b, (function, _, f_kwargs) = snes.getFunction()
+    A, P, (jacobian, _, j_kwargs) = snes.getJacobian()
+    f_kwargs, j_kwargs = dict(f_kwargs or {}), dict(j_kwargs or {})
+    assemble_residual = dolfinx.fem.petsc.assemble_residual
+    if function is not assemble_residual:
+        assemble_residual = function  # already wrapped or custom: compose with it
+
+    def residual(snes_, x, b_):
+        coupling.update(x)
+        assemble_residual(snes_, x, b_, **f_kwargs)
+
+    def jacobian_(snes_, x, A_, P_):
+        coupling.update(x)
+        jacobian(snes_, x, A_, P_, **j_kwargs)
+
+    snes.setFunction(residual, b)
+    snes.setJacobian(jacobian_, A, P)
+
+
+def free_dofs(system: FilamentSystem) -> np.ndarray:
+    """Indices of the dofs of ``system.w`` that no Dirichlet condition fixes."""
+    size = system.W.dofmap.index_map.size_local * system.W.dofmap.index_map_bs
+    bcs = system.bcs
+    fixed = (
+        np.concatenate([bc.dof_indices()[0] for bc in bcs]).astype(int)
+        if bcs
+        else np.zeros(0, dtype=int)
+    )
+    return np.setdiff1d(np.arange(size), fixed)

@@ -1,0 +1,89 @@
+r"""One Brownian trajectory of one system: the time loop and what it records.
+
+A :class:`Trajectory` advances an :class:`~fenics_filament.physics.overdamped.OverdampedStepper`
+from a start state through ``steps`` time steps and records ΔL of every
+filament after every step. It knows nothing of files or MPI: the ensemble
+runner (:mod:`fenics_filament.ensemble.runner`) asks it to :meth:`advance` in
+pieces, takes a :meth:`snapshot` between them (a checkpoint) and can
+:meth:`restore` one, so that an interrupted trajectory continues bit for bit.
+
+Start state: the static equilibrium of the end loads (the tensioned straight
+filament under a pure end tension), solved once per rank and shared by all
+systems; with a potential the potential acts from the first step on.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fenics_filament.physics.overdamped import OverdampedStepper, StepFailure, StepStatistics
+
+
+@dataclass
+class Snapshot:
+    """Everything a trajectory needs to continue: state, next step, ΔL so far, statistics."""
+
+    state: np.ndarray
+    step: int
+    series: list
+    statistics: StepStatistics
+
+
+class Trajectory:
+    """The time loop of system ``index`` on ``stepper`` (which it re-keys to the system).
+
+    ``start``: the initial state (a dof array of ``stepper.system.w``).
+    """
+
+    def __init__(self, stepper: OverdampedStepper, index: int, steps: int, start: np.ndarray):
+        self.stepper, self.index, self.steps = stepper, index, steps
+        stepper.set_system(index)
+        self.restore(Snapshot(np.array(start, copy=True), 0, [], StepStatistics()))
+
+    @property
+    def step(self) -> int:
+        """The next time step to take (= steps taken)."""
+        return self._step
+
+    @property
+    def done(self) -> bool:
+        return self._step >= self.steps
+
+    def restore(self, snap: Snapshot) -> None:
+        w = self.stepper.system.w
+        w.x.array[:] = snap.state
+        w.x.scatter_forward()
+        self._step, self.series = int(snap.step), list(snap.series)
+        self.stepper.statistics = snap.statistics
+
+    def snapshot(self) -> Snapshot:
+        return Snapshot(
+            self.stepper.system.w.x.array.copy(),
+            self._step,
+            list(self.series),
+            self.stepper.statistics,
+        )
+
+    def advance(self, until: int, should_stop=None, on_step=None) -> None:
+        """Take steps up to ``until`` (exclusive), or fewer if ``should_stop()`` turns true.
+
+        ``on_step(step_done)`` is called after every step. On a step that no
+        substep refinement can solve the state is put back to the start of
+        that step (so a snapshot then is a valid checkpoint) and
+        :class:`StepFailure` is raised.
+        """
+        system = self.stepper.system
+        while self._step < min(until, self.steps):
+            if should_stop is not None and should_stop():
+                return
+            saved = system.w.x.array.copy()
+            try:
+                self.stepper.step(self._step)
+            except StepFailure:
+                system.w.x.array[:] = saved
+                system.w.x.scatter_forward()
+                raise
+            self.series.append(system.excess_length())
+            self._step += 1
+            if on_step is not None:
+                on_step(self._step)
