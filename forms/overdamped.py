@@ -6,8 +6,10 @@ The derivations (drag operator, its Itô drift, the fluctuation-dissipation
 covariance of the thermal loads) are in ``docs/dynamics.md``; equation
 numbers below refer to that file.
 
-Implicit Euler for the overdamped balance of drag, elastic, external,
-potential and thermal virtual work (docs/dynamics.md, Eq. (D1)):
+Two time schemes share the drag and thermal terms: the split midpoint
+(:func:`split_midpoint_internal_work`, Eq. (D10), the default) and implicit
+Euler for the overdamped balance of drag, elastic, external, potential and
+thermal virtual work (docs/dynamics.md, Eq. (D1)):
 
 .. math::
     \int \Big[\frac{\mathbf u - \mathbf u_n}{\Delta t}\cdot\boldsymbol\zeta(\theta_n)\,\mathbf v
@@ -29,6 +31,8 @@ impulses (Eq. (D4)).
 """
 
 import ufl
+
+from fenics_filament.forms import reissner
 
 
 def drag_tensor(theta_n, zeta_parallel, zeta_perpendicular):
@@ -60,3 +64,60 @@ def thermal_work(thermal_load, v, eta, dx):
     length, nodal (P1) and refreshed every step.
     """
     return (thermal_load[0] * v[0] + thermal_load[1] * v[1] + thermal_load[2] * eta) * dx
+
+
+def midpoint_state(u, theta, u_n, theta_n):
+    r"""The midpoint :math:`w_{n+1/2} = (w_n + w)/2` of a step, as (u, θ)."""
+    return 0.5 * (u + u_n), 0.5 * (theta + theta_n)
+
+
+def split_midpoint_internal_work(u, theta, u_n, theta_n, v, eta, t0, EA, GAs, EI, dx):
+    r"""Internal virtual work of the split midpoint step, docs/dynamics.md Eq. (D10).
+
+    .. math::
+        \int \big[N(w)\,\delta\Gamma_1(w_{n+1/2}) + Q(w)\,\delta\Gamma_2(w_{n+1/2})
+        + M(w_{n+1/2})\,\delta K\big]\,ds,
+
+    with :math:`N = EA\,\Gamma_1`, :math:`Q = GA_s\,\Gamma_2` of the end-of-step
+    state ``(u, theta)`` (the stiff section forces: damped like implicit
+    Euler) and the kinematics, the bending moment :math:`M = EI\,K` and hence
+    the tension's geometric stiffness at the midpoint (θ = ½: exact stationary
+    variance for every soft mode). ``dx`` the reduced (one-point) rule.
+    """
+    u_m, theta_m = midpoint_state(u, theta, u_n, theta_n)
+    axial, shear, _ = reissner.material_strains(u, theta, t0)
+    _, _, curvature_m = reissner.material_strains(u_m, theta_m, t0)
+    d_axial, d_shear, d_curvature = reissner.strain_variations(u_m, theta_m, v, eta, t0)
+    return (EA * axial * d_axial + GAs * shear * d_shear + EI * curvature_m * d_curvature) * dx
+
+
+def split_midpoint_jacobian_mip(
+    u, theta, u_n, theta_n, v, eta, w, dw, t0, EA, GAs, EI, section_forces, dx
+):
+    r"""MIP Newton tangent of :func:`split_midpoint_internal_work`.
+
+    As :func:`fenics_filament.forms.reissner.elastic_jacobian_mip`: the
+    material part is the exact derivative, the geometric part multiplies the
+    derivative of the midpoint variations by independent section forces
+    ``section_forces`` :math:`(N_k, Q_k)`, updated from the linearised
+    end-of-step strains after every Newton step:
+
+    .. math::
+        J = \int \big(EA\,d\Gamma_1\,\delta\Gamma_1^{m} + GA_s\,d\Gamma_2\,\delta\Gamma_2^{m}
+        + EI\,dK^{m}\,\delta K + N_k\,d\delta\Gamma_1^{m} + Q_k\,d\delta\Gamma_2^{m}\big)\,ds,
+
+    where the superscript m marks quantities at :math:`w_{n+1/2}`, whose
+    derivative with respect to :math:`w` carries the factor ½.
+    """
+    u_m, theta_m = midpoint_state(u, theta, u_n, theta_n)
+    axial, shear, _ = reissner.material_strains(u, theta, t0)
+    _, _, curvature_m = reissner.material_strains(u_m, theta_m, t0)
+    d_axial, d_shear, d_curvature = reissner.strain_variations(u_m, theta_m, v, eta, t0)
+
+    def lin(expr):
+        return ufl.derivative(expr, w, dw)
+
+    material = EA * lin(axial) * d_axial + GAs * lin(shear) * d_shear
+    material += EI * lin(curvature_m) * d_curvature
+    geometric = section_forces[0] * lin(d_axial) + section_forces[1] * lin(d_shear)
+    return (material + geometric) * dx

@@ -18,6 +18,7 @@ assembled (trapezoidal) operator is
 import dolfinx_solver  # noqa: F401
 
 import numpy as np
+import pytest
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.fe.system import FilamentSystem
@@ -27,7 +28,8 @@ from fenics_filament.physics.overdamped import OverdampedStepper
 Z = 4.0
 
 
-def test_free_rod_diffusion():
+@pytest.mark.parametrize("scheme", ["implicit_euler", "midpoint"])
+def test_free_rod_diffusion(scheme):
     L, n, dt, steps, seed = 1.0, 10, 1e-3, 3000, 11
     scene = scene_from_mapping(
         {
@@ -38,7 +40,9 @@ def test_free_rod_diffusion():
         }
     )
     system = FilamentSystem(scene.filament, scene.supports)
-    stepper = OverdampedStepper(system, scene.environment, scene.drag, dt, scene.solver, seed=seed)
+    stepper = OverdampedStepper(
+        system, scene.environment, scene.drag, dt, scene.solver, seed=seed, scheme=scheme
+    )
     zeta_par, zeta_perp, zeta_rot = stepper.zeta
     kT, h = stepper.kT, L / n
     V, _ = system.W.sub(0).collapse()

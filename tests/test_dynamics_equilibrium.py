@@ -24,7 +24,7 @@ TAU = 1.0  # pN
 Z = 4.0  # tolerance in standard errors
 
 
-def _run(dt, steps, elements=16, length=2.0, seed=3, modes=(1, 2, 3)):
+def _run(dt, steps, elements=16, length=2.0, seed=3, modes=(1, 2, 3), scheme="implicit_euler"):
     scene = scene_from_mapping(
         {
             "filament": {"length": length, "elements": elements},
@@ -39,7 +39,9 @@ def _run(dt, steps, elements=16, length=2.0, seed=3, modes=(1, 2, 3)):
     solve_static(system, scene.solver)
     static = system.w.x.array.copy()
     dl_static = system.excess_length()[0]
-    stepper = OverdampedStepper(system, scene.environment, scene.drag, dt, scene.solver, seed=seed)
+    stepper = OverdampedStepper(
+        system, scene.environment, scene.drag, dt, scene.solver, seed=seed, scheme=scheme
+    )
     K, C, free = stepper.linearisation()
     G = excess_length_hessian(system, free)
     A = sine_mode_functionals(system, free, modes)

@@ -23,7 +23,7 @@ def _scene(left, right, force=0.0, steps=10, systems=1, elements=8):
         {
             "filament": {"length": 2.0, "elements": elements},
             "supports": {"left": {"type": left}, "right": right_support},
-            "time": {"dt": 0.002, "steps": steps, "burn_in": 0},
+            "time": {"dt": 0.002, "steps": steps, "burn_in": 0, "scheme": "implicit_euler"},
             "ensemble": {"systems": systems, "seed": 3},
             "output": {"xdmf": False},
         }

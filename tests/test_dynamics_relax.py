@@ -3,6 +3,7 @@
 import dolfinx_solver  # noqa: F401
 
 import numpy as np
+import pytest
 
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping
@@ -29,7 +30,9 @@ def test_zero_temperature_relaxes_to_static_equilibrium():
     reference = FilamentSystem(scene.filament, scene.supports)
     solve_static(reference, scene.solver)
     system = FilamentSystem(scene.filament, scene.supports)
-    stepper = OverdampedStepper(system, scene.environment, scene.drag, scene.time.dt, scene.solver)
+    stepper = OverdampedStepper(
+        system, scene.environment, scene.drag, scene.time.dt, scene.solver, scheme="implicit_euler"
+    )
     assert stepper.thermal is None  # nothing thermal is built at T = 0
     # Slowest mode: λ1 ≈ (κ z1⁴ + τ z1²)/ζ⊥ ≈ 220/s; 200 steps of 2 ms ≈ e^-90.
     for k in range(200):
@@ -40,7 +43,8 @@ def test_zero_temperature_relaxes_to_static_equilibrium():
     assert np.allclose(system.excess_length(), reference.excess_length(), rtol=1e-8)
 
 
-def test_failed_step_recovers_by_substeps():
+@pytest.mark.parametrize("scheme", ["implicit_euler", "midpoint"])
+def test_failed_step_recovers_by_substeps(scheme):
     """A large moment and Δt = 0.1 s with a 12-iteration cap and the consistent tangent:
     step 0 diverges from the straight state; the bridge-refined substeps converge; the
     trajectory is finite, reproducible and relaxes to the static equilibrium at T = 0.
@@ -59,7 +63,7 @@ def test_failed_step_recovers_by_substeps():
         for _ in range(2):
             system = FilamentSystem(scene.filament, scene.supports)
             stepper = OverdampedStepper(
-                system, scene.environment, scene.drag, dt, scene.solver, seed=1
+                system, scene.environment, scene.drag, dt, scene.solver, seed=1, scheme=scheme
             )
             for k in range(5):
                 stepper.step(k)
@@ -69,15 +73,25 @@ def test_failed_step_recovers_by_substeps():
             assert stats.steps == 5
             assert np.all(np.isfinite(system.w.x.array))
         assert np.array_equal(runs[0], runs[1])
-        if temperature == 0.0:
+        # Relaxed in 5 steps of 0.1 s: implicit Euler damps every mode with λΔt ≫ 1 at
+        # once; the midpoint's amplification tends to −1 there, so it rings instead
+        # (its relaxation is tested in the potential test below, at a smaller Δt).
+        if temperature == 0.0 and scheme == "implicit_euler":
             reference = FilamentSystem(scene.filament, scene.supports)
             solve_static(reference, scene_from_mapping({"solver": {"load_increments": 8}}).solver)
             assert np.allclose(system.w.x.array, reference.w.x.array, atol=1e-6)
 
 
-def test_zero_temperature_in_a_potential_relaxes_to_the_athermal_equilibrium():
+@pytest.mark.parametrize(
+    "scheme, dt, steps", [("implicit_euler", 2e-3, 200), ("midpoint", 1e-4, 3000)]
+)
+def test_zero_temperature_in_a_potential_relaxes_to_the_athermal_equilibrium(scheme, dt, steps):
     """With the potential coupled (realisation k as in athermal.py), T = 0 dynamics
-    ends in the static equilibrium of the athermal solver (weak field: one minimum)."""
+    ends in the static equilibrium of the athermal solver (weak field: one minimum).
+
+    The midpoint damps a mode of rate λ by |1 − λΔt/2|/(1 + λΔt/2) per step, slowly
+    for λΔt ≫ 1 (the stiffest bending mode here has λΔt ≈ 175 at Δt = 1e-4 s:
+    e^-34 over 3000 steps), so it takes a smaller step to relax as far."""
     from fenics_filament.fe.coupling import PotentialCoupling
     from fenics_filament.physics.athermal import CoupledStaticSolver
     from fenics_filament.potentials import sample_field
@@ -106,9 +120,9 @@ def test_zero_temperature_in_a_potential_relaxes_to_the_athermal_equilibrium():
     system = FilamentSystem(scene.filament, scene.supports)
     coupling = PotentialCoupling(system, field)
     stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, 2e-3, scene.solver, coupling=coupling
+        system, scene.environment, scene.drag, dt, scene.solver, coupling=coupling, scheme=scheme
     )
-    for k in range(200):
+    for k in range(steps):
         stepper.step(k)
     scale = np.max(np.abs(reference.w.x.array[stepper.uy]))
     assert scale > 1e-5

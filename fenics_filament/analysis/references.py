@@ -70,8 +70,9 @@ def thermal_reference(scene) -> dict | None:
     solve_static(system, scene.solver)
     static = float(system.excess_length()[0])
     dt = scene.time.dt
+    scheme = scene.time.scheme
     stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, dt, scene.solver, name="reference"
+        system, scene.environment, scene.drag, dt, scene.solver, scheme=scheme, name="reference"
     )
     K, C, free = stepper.linearisation()
     try:
@@ -84,12 +85,18 @@ def thermal_reference(scene) -> dict | None:
             "static": static,
         }
     G = excess_length_hessian(system, free)
+    gibbs = static + thermal.chain_gibbs_mean_quadratic(K, G, stepper.kT)
+    euler = static + thermal.implicit_euler_mean_quadratic(K, C, G, stepper.kT, dt)
     out = {
+        "scheme": scheme,
         "static": static,
-        "chain_implicit_euler": static
-        + thermal.implicit_euler_mean_quadratic(K, C, G, stepper.kT, dt),
-        "chain_gibbs": static + thermal.chain_gibbs_mean_quadratic(K, G, stepper.kT),
-        "note": "per filament, V0 = 0, linearised about the static state",
+        # The exact stationary mean of the scheme that ran: what the run must match.
+        "chain_scheme": gibbs if scheme == "midpoint" else euler,
+        "chain_gibbs": gibbs,
+        "chain_implicit_euler": euler,
+        "note": "per filament, V0 = 0, linearised about the static state; chain_scheme: the "
+        "exact stationary mean of the time scheme run (midpoint: the chain's Gibbs value, "
+        "docs/dynamics.md Eq. (D12); implicit_euler: its finite-dt mean)",
     }
     tau = scene.end_tension
     if left.type == "pinned" and tau is not None and tau > 0:

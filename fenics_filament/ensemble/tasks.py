@@ -71,7 +71,12 @@ class StaticTask:
             with BeamWriter(system, self.out / "beam.xdmf") as writer:
                 writer.write(0.0)
         ctx.progress(1)
-        return {"system": k, "solver": stats.to_dict(), "filaments": filament_results(system)}
+        return {
+            "system": k,
+            "solver": stats.to_dict(),
+            "filaments": filament_results(system),
+            "centrelines": [line.tolist() for line in system.centrelines()],  # for shape.png
+        }
 
     def summarise(self, results: list[dict]) -> dict:
         (result,) = results
@@ -191,6 +196,7 @@ class BrownianTask:
             coupling=self.coupling,
             seed=scene.ensemble.seed,
             max_depth=scene.solver.max_substep_depth,
+            scheme=scene.time.scheme,
         )
 
     def run(self, k: int, ctx) -> dict:
@@ -293,13 +299,13 @@ class BrownianTask:
             reference = thermal_reference(self.scene)
         except Exception as exc:  # noqa: BLE001
             reference = {"error": f"thermal_reference failed: {exc!r}"}
-        if reference is not None and "chain_implicit_euler" in reference:
+        if reference is not None and "chain_scheme" in reference:
             el = summary["excess_length"]
             reference["deviation_in_stderr"] = deviation(
-                el["mean"], reference["chain_implicit_euler"], el["stderr_thermal"]
+                el["mean"], reference["chain_scheme"], el["stderr_thermal"]
             )
             reference["note"] += (
-                "; deviation_in_stderr = (mean - chain_implicit_euler) / stderr_thermal (block "
+                "; deviation_in_stderr = (mean - chain_scheme) / stderr_thermal (block "
                 "averaging of every filament's series: better determined than the spread of a "
                 "few filament means, and without a potential the only error)"
             )

@@ -64,13 +64,21 @@ class PotentialCoupling:
         self._h = system.nodes_of(self.hess_V.function_space)
         self._last = None  # nodal positions of the last evaluation
         self.evaluations = 0
+        # Midpoint evaluation (time steps of the split midpoint scheme): the field
+        # is taken at r((w_n + w)/2), whose derivative in w carries a factor ½.
+        self._anchor = None
+        self.jacobian_factor = fem.Constant(msh, default_scalar_type(1.0))
 
         dx = system.dx_nodal
         v, _ = system.test_functions()
         dw = ufl.TrialFunction(W)
         du = ufl.as_vector((dw[0], dw[1]))
         self._residual = self.scale * potential_forms.potential_residual(self.grad_V, v, dx)
-        self._jacobian = self.scale * potential_forms.potential_jacobian(self.hess_V, v, du, dx)
+        self._jacobian = (
+            self.scale
+            * self.jacobian_factor
+            * potential_forms.potential_jacobian(self.hess_V, v, du, dx)
+        )
         self._energy = fem.form(self.scale * potential_forms.potential_energy(self.V, dx))
         self.update(system.w.x.array)
 
@@ -86,9 +94,24 @@ class PotentialCoupling:
 
     # -- state ---------------------------------------------------------------
 
+    def evaluate_at_midpoint(self, w_n: fem.Function) -> None:
+        r"""From now on evaluate the field at the midpoint of ``w_n`` and the iterate.
+
+        The work term becomes :math:`\int \nabla V(\mathbf r_{n+1/2})\cdot\delta\mathbf r\,ds`
+        and its tangent carries the factor ½ of :math:`\partial\mathbf r_{n+1/2}/\partial w`.
+        """
+        self._anchor = w_n
+        self.jacobian_factor.value = 0.5
+        self._last = None
+
     def update(self, x) -> None:
-        """Refresh V, ∇V, ∇∇V at the nodal positions of ``x`` (PETSc Vec or W dof array)."""
+        """Refresh V, ∇V, ∇∇V at the nodal positions of ``x`` (PETSc Vec or W dof array).
+
+        With :meth:`evaluate_at_midpoint`, at the positions of ``(w_n + x)/2``.
+        """
         array = x.array_r if hasattr(x, "array_r") else np.asarray(x)
+        if self._anchor is not None:
+            array = 0.5 * (array + self._anchor.x.array)
         points = self.system.nodal_positions(array)
         if self._last is not None and np.array_equal(points, self._last):
             return

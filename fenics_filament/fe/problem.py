@@ -121,17 +121,23 @@ def overdamped_problem(
     params: Solver,
     thermal: bool,
     coupling: PotentialCoupling | None = None,
+    scheme: str = "midpoint",
     name: str = "overdamped",
 ) -> OverdampedProblem:
-    r"""Implicit Euler step of the overdamped beam, docs/dynamics.md Eq. (D1).
+    r"""One time step of the overdamped beam, docs/dynamics.md Eqs. (D1), (D10).
 
     .. math::
         F(w; w_n, \mathbf f_{th}) = \text{drag}(w - w_n)/\Delta t + \delta\Pi_{int}
         - \delta\Pi_{ext} + \delta\Pi_V - \text{thermal} .
 
+    ``scheme = "implicit_euler"``: :math:`\delta\Pi_{int}` and the potential
+    at the end of the step (the paper's scheme); ``"midpoint"``: the split
+    midpoint internal work (stiff section forces at the end of the step,
+    kinematics and bending at :math:`w_{n+1/2}`, forms/overdamped.py) and the
+    potential at :math:`w_{n+1/2}`. The loads are dead, the same in both.
     ``zeta`` = (ζ_∥, ζ_⊥, ζ_r) per unit length. The tangent is the drag's
-    (exact: θ_n is data) plus the beam's (:func:`beam_tangent`) plus the
-    potential's Hessian term.
+    (exact: θ_n is data) plus the beam's (MIP or consistent, ``params.tangent``)
+    plus the potential's Hessian term.
     """
     msh, W = system.mesh, system.W
 
@@ -150,7 +156,14 @@ def overdamped_problem(
         u, theta, u_n, theta_n, v, eta, dt_c, zeta_parallel, zeta_perpendicular,
         zeta_rotational, dx,
     )  # fmt: skip
-    elastic = system.elastic_residual()
+    midpoint = scheme == "midpoint"
+    if midpoint:
+        elastic = overdamped.split_midpoint_internal_work(
+            u, theta, u_n, theta_n, v, eta, system.t0, system.EA, system.GAs, system.EI,
+            system.dx_reduced,
+        )  # fmt: skip
+    else:
+        elastic = system.elastic_residual()
     external = system.external_work()
     if external is not None:
         elastic = elastic - external
@@ -159,8 +172,20 @@ def overdamped_problem(
     if thermal:
         load = fem.Function(W, name="thermal_load")
         F = F - overdamped.thermal_work(load, v, eta, dx)
-    J = ufl.derivative(drag, system.w) + beam_tangent(system, params.tangent)
+    if not midpoint:
+        beam = beam_tangent(system, params.tangent)
+    elif params.tangent == "mip":
+        dw = ufl.TrialFunction(W)
+        beam = overdamped.split_midpoint_jacobian_mip(
+            u, theta, u_n, theta_n, v, eta, system.w, dw, system.t0, system.EA, system.GAs,
+            system.EI, system.section_forces, system.dx_reduced,
+        )  # fmt: skip
+    else:
+        beam = ufl.derivative(elastic, system.w, ufl.TrialFunction(W))
+    J = ufl.derivative(drag, system.w) + beam
     if coupling is not None:
+        if midpoint:
+            coupling.evaluate_at_midpoint(w_n)
         F = F + coupling.residual()
         J = J + coupling.jacobian()
     problem = newton_problem(system, F, J, params, name, coupling=coupling)

@@ -11,6 +11,7 @@ Defaults are the paper's filament (SPEC.md, "The filament").
 
 import dataclasses
 import json
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +22,9 @@ from fenics_filament.potentials.parameters import PotentialParameters
 
 SUPPORT_TYPES = ("clamped", "pinned", "roller", "free")
 TANGENTS = ("mip", "consistent")
+#: Time schemes: the split midpoint (stationary statistics exact at any Δt, the
+#: default) and the paper's implicit Euler (docs/dynamics.md).
+SCHEMES = ("midpoint", "implicit_euler")
 
 #: Which of (u_x, u_y, θ) each support type fixes.
 SUPPORT_CONSTRAINTS = {
@@ -134,13 +138,30 @@ class Drag:
     rotational: float | None = None  # ζ_r [pN·s], default 4πη r², r = √(A/π)
 
 
+def drag_coefficients(drag: Drag, environment: Environment, filament: Filament):
+    r"""(ζ_∥, ζ_⊥, ζ_r) per unit length; defaults 2πη, 4πη, 4πη r² with r = √(A/π).
+
+    The slender-cylinder values of docs/conventions.md; a value set in
+    ``[drag]`` overrides its default.
+    """
+    eta = environment.viscosity
+    radius_squared = filament.area / math.pi
+    parallel = drag.parallel if drag.parallel is not None else 2 * math.pi * eta
+    perpendicular = drag.perpendicular if drag.perpendicular is not None else 4 * math.pi * eta
+    rotational = (
+        drag.rotational if drag.rotational is not None else 4 * math.pi * eta * radius_squared
+    )
+    return parallel, perpendicular, rotational
+
+
 @dataclass(frozen=True)
 class Time:
-    """Implicit Euler time stepping (absent: a static equilibrium solve)."""
+    """Brownian time stepping (absent: a static equilibrium solve)."""
 
     dt: float = 0.01  # s
     steps: int = 50000
     burn_in: int = 0  # steps discarded before averaging
+    scheme: str = "midpoint"  # "midpoint" (exact stationary statistics) or "implicit_euler"
 
 
 @dataclass(frozen=True)
@@ -206,7 +227,16 @@ class Scene:
                 out[f.name] = dataclasses.asdict(value)
             else:
                 out[f.name] = value
+        # Every default resolved: the values the run really uses.
+        out["filament"]["shear_correction"] = self.filament.shear_factor
         out["filament"]["shear_factor"] = self.filament.shear_factor
+        out["drag"] = dict(
+            zip(
+                ("parallel", "perpendicular", "rotational"),
+                drag_coefficients(self.drag, self.environment, self.filament),
+                strict=True,
+            )
+        )
         return out
 
 
@@ -334,6 +364,7 @@ def scene_from_mapping(data: dict) -> Scene:
                 "dt": validate.positive,
                 "steps": validate.positive_integer,
                 "burn_in": validate.non_negative_integer,
+                "scheme": lambda v, k: validate.choice(v, k, SCHEMES),
             },
         )
         if time.burn_in >= time.steps:
@@ -434,6 +465,10 @@ def load_scene(path: str | Path) -> Scene:
             data = tomllib.load(fh)
     except FileNotFoundError:
         raise SceneError("scene", f"file not found: {path}") from None
+    except IsADirectoryError:
+        raise SceneError("scene", f"{path} is a directory, not a scene file") from None
+    except OSError as exc:
+        raise SceneError("scene", f"cannot read {path}: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise SceneError("scene", f"{path} is not valid TOML: {exc}") from None
     return scene_from_mapping(data)

@@ -28,21 +28,9 @@ from fenics_filament.fe.linearisation import dense
 from fenics_filament.fe.newton import NewtonFailure, solve_checked
 from fenics_filament.fe.problem import free_dofs, overdamped_problem
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import Drag, Environment, Filament, Solver
+from fenics_filament.io.scene import Drag, Environment, Solver, drag_coefficients
 from fenics_filament.physics.noise import ThermalNoise
 from fenics_filament.units import thermal_energy
-
-
-def drag_coefficients(drag: Drag, environment: Environment, filament: Filament):
-    r"""(ζ_∥, ζ_⊥, ζ_r) per unit length; SPEC.md defaults 2πη, 4πη, 4πη r² with r = √(A/π)."""
-    eta = environment.viscosity
-    radius_squared = filament.area / np.pi
-    parallel = drag.parallel if drag.parallel is not None else 2 * np.pi * eta
-    perpendicular = drag.perpendicular if drag.perpendicular is not None else 4 * np.pi * eta
-    rotational = (
-        drag.rotational if drag.rotational is not None else 4 * np.pi * eta * radius_squared
-    )
-    return parallel, perpendicular, rotational
 
 
 class StepFailure(RuntimeError):
@@ -79,7 +67,7 @@ class StepStatistics:
 
 
 class OverdampedStepper:
-    """Implicit Euler steps of ``system`` (docs/dynamics.md, Eqs. (D1)–(D8)).
+    """Time steps of ``system`` (docs/dynamics.md, Eqs. (D1)–(D10)).
 
     Parameters
     ----------
@@ -91,6 +79,7 @@ class OverdampedStepper:
     seed, system_index: the key of the thermal noise (``ensemble.seed`` and
         the system); :meth:`set_system` changes the system.
     max_depth: how many times a failed step may be bisected.
+    scheme: ``"midpoint"`` (the split midpoint, Eq. (D10)) or ``"implicit_euler"`` (Eq. (D1)).
     """
 
     def __init__(
@@ -104,16 +93,18 @@ class OverdampedStepper:
         seed: int = 0,
         system_index: int = 0,
         max_depth: int = 6,
+        scheme: str = "midpoint",
         name: str = "overdamped",
     ):
         self.system = system
+        self.scheme = scheme
         self.max_depth = max_depth
         self.step_size = dt
         self.zeta = drag_coefficients(drag, environment, system.filament)
         self.kT = thermal_energy(environment.temperature)
         self.coupling = coupling
         built = overdamped_problem(
-            system, self.zeta, dt, params, self.kT > 0, coupling=coupling, name=name
+            system, self.zeta, dt, params, self.kT > 0, coupling=coupling, scheme=scheme, name=name
         )
         self.problem, self.w_n, self.dt, self.thermal = (
             built.problem,
@@ -215,14 +206,36 @@ class OverdampedStepper:
     def linearisation(self):
         r"""Dense (K, C) of the chain linearised about the current state, Eq. (D7).
 
-        ``K`` the Jacobian of elastic − external virtual work, ``C = Δt ∂F_drag/∂w``
-        the lumped drag matrix, both restricted to the free dofs; returns
-        ``(K, C, free)`` with ``free`` the free dof indices of ``system.w``.
+        ``K`` the Jacobian of elastic − external virtual work (with respect to
+        the state, counting both its end-of-step and its midpoint
+        dependence), ``C = Δt ∂F_drag/∂w`` the lumped drag matrix, both
+        restricted to the free dofs; returns ``(K, C, free)`` with ``free``
+        the free dof indices of ``system.w``.
+        """
+        K_end, K_mid, C, free = self.linearisation_split()
+        K = K_end + K_mid
+        return 0.5 * (K + K.T), C, free
+
+    def linearisation_split(self):
+        r"""(K_end, K_mid, C, free): the stiffness taken at the end of the step and at its midpoint.
+
+        The linearised step is :math:`(C + \Delta t K_{end} + \tfrac12\Delta t K_{mid})\,
+        y_{n+1} = (C - \tfrac12\Delta t K_{mid})\,y_n + \xi` (Eq. (D11));
+        implicit Euler has :math:`K_{mid} = 0`. From the residual's
+        derivatives at :math:`w = w_n`: :math:`K_{mid} = 2\,\partial F/\partial w_n`,
+        :math:`K_{end} = \partial F/\partial w - \tfrac12 K_{mid}`.
         """
         w = self.system.w
         self.w_n.x.array[:] = w.x.array
-        K = dense(ufl.derivative(self._forms.elastic_form, w))
+        elastic = self._forms.elastic_form
+        trial = ufl.TrialFunction(self.system.W)
+        d_w = dense(ufl.derivative(elastic, w, trial))
+        if self.scheme == "midpoint":
+            K_mid = 2.0 * dense(ufl.derivative(elastic, self.w_n, trial))
+        else:
+            K_mid = np.zeros_like(d_w)
+        K_end = d_w - 0.5 * K_mid
         C = dense(ufl.derivative(self._forms.drag_form, w)) * float(self.dt.value)
         free = free_dofs(self.system)
-        K = K[np.ix_(free, free)]
-        return 0.5 * (K + K.T), C[np.ix_(free, free)], free
+        cut = np.ix_(free, free)
+        return K_end[cut], K_mid[cut], C[cut], free

@@ -31,6 +31,7 @@ __all__ = [
     "implicit_euler_stationary_covariance",
     "implicit_euler_lyapunov_covariance",
     "implicit_euler_mean_quadratic",
+    "split_midpoint_lyapunov_covariance",
 ]
 
 
@@ -125,3 +126,22 @@ def implicit_euler_mean_quadratic(K, C, G, kT, dt):
     _, Phi, v = implicit_euler_mode_variances(K, C, kT, dt)
     Gm = np.einsum("ij,ik,kj->j", Phi, np.asarray(G, dtype=float), Phi)
     return 0.5 * float(np.sum(Gm * v))
+
+
+def split_midpoint_lyapunov_covariance(K_end, K_mid, C, kT, dt):
+    r"""Stationary covariance of the linearised split midpoint step (docs/dynamics.md Eq. (D11)).
+
+    ``(C + dt K_end + dt/2 K_mid) y' = (C - dt/2 K_mid) y + xi``,
+    ``<xi xi^T> = 2 T dt C``: the stiffness ``K_end`` (stiff section forces) is
+    taken at the end of the step, ``K_mid`` (bending and the tension's
+    geometric stiffness) at the midpoint. With ``K_end = 0`` this is the
+    θ = ½ scheme, whose stationary covariance is the Gibbs ``T K^-1`` at any
+    ``dt``; ``K_mid = 0`` is implicit Euler. By a direct discrete Lyapunov
+    solve (dense: small chains, tests and docs).
+    """
+    M = C + dt * K_end + 0.5 * dt * K_mid
+    A = linalg.solve(M, C - 0.5 * dt * K_mid)
+    B = linalg.inv(M)
+    Q = 2 * kT * dt * B @ C @ B.T
+    S = linalg.solve_discrete_lyapunov(A, 0.5 * (Q + Q.T))
+    return 0.5 * (S + S.T)
