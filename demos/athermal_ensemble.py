@@ -11,8 +11,9 @@
 #     .venv/bin/python demos/athermal_ensemble.py --out results/athermal
 #     .venv/bin/mpirun -n 2 .venv/bin/python demos/athermal_ensemble.py --systems 64
 #
-# Writes ``summary.json``, ``field.xdmf``/``beam.xdmf`` (open both in ParaView:
-# the paper's Fig. 1 view) and ``field.png``.
+# Writes ``summary.json``, ``excess_length.png`` (the histogram of ΔL against the
+# exact mean), ``field.xdmf``/``beam.xdmf`` (open both in ParaView: the paper's
+# Fig. 1 view) and ``field.png``; each written once, by rank 0 under mpirun.
 
 import argparse
 from dataclasses import replace
@@ -64,5 +65,10 @@ if summary is not None:
         )
     print(
         f"Newton iterations: {summary['solver']['newton_iterations']}, "
-        f"wall time {summary['wall_time']:.2f} s; outputs in {args.out}"
+        f"wall time {summary['wall_time']:.2f} s"
     )
+    # ## What was written (by rank 0 for the summary and the figures)
+    out = Path(args.out)
+    for name in ["summary.json", *summary["figures"], "field.png", "field.xdmf", "beam.xdmf"]:
+        if (out / name).exists():
+            print(f"wrote {out / name}")

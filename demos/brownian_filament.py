@@ -20,6 +20,7 @@
 
 import argparse
 from dataclasses import replace
+from pathlib import Path
 
 import dolfinx_solver  # noqa: F401  (before dolfinx)
 from mpi4py import MPI
@@ -59,7 +60,8 @@ scene = replace(scene, ensemble=replace(scene.ensemble, systems=args.systems))
 # ## The run
 # ``run_scene`` spreads the systems over the MPI ranks, writes the ΔL time
 # series (``timeseries/*.h5``), the final states (``xdmf/``) and
-# ``summary.json``; it replaces the results of an earlier run of this demo
+# ``summary.json`` and ``excess_length.png`` (ΔL(t) with its running mean, the
+# references and a histogram); it replaces the results of an earlier run of this demo
 # (``overwrite``). From the command line the same run can be interrupted
 # (Ctrl-C) and continued with ``fenics-filament run SCENE --out DIR --resume``.
 
@@ -67,26 +69,38 @@ summary = run_scene(scene, args.out, comm=MPI.COMM_WORLD, overwrite=True)
 
 # ## The reference
 # Without a potential the summary carries the analytic references
-# (``fenics_filament.analysis.references.thermal_reference``): the exact stationary mean of
-# ΔL for the FE chain linearised about the static state, *with* implicit
-# Euler's finite-Δt bias kT/(λ(1 + λΔt/2)) per mode
-# (theory.thermal.implicit_euler_mean_quadratic), its Δt → 0 (Gibbs) value,
-# and the continuum equipartition value.
+# (``fenics_filament.analysis.references.thermal_reference``), each the exact
+# stationary mean of ΔL for the FE chain linearised about the static state:
+# ``chain_scheme`` for the time scheme that ran (``time.scheme``; the one the
+# run must match), ``chain_gibbs`` (Δt → 0), ``chain_implicit_euler`` (with
+# implicit Euler's finite-Δt bias kT/(λ(1 + λΔt/2)) per mode,
+# theory.thermal.implicit_euler_mean_quadratic), and ``continuum``
+# equipartition. SE is the summary's ``excess_length.stderr``; the deviation
+# from ``chain_scheme`` is measured in ``stderr_thermal`` (docs/conventions.md).
 
 if MPI.COMM_WORLD.rank == 0:
     m = summary["excess_length"]
     print(
-        f"<ΔL> simulated      = {m['mean']:.5e} ± {m['stderr']:.1e} µm ({m['filaments']} filaments)"
+        f"<ΔL> simulated       = {m['mean']:.5e} ± {m['stderr']:.1e} µm (SE, "
+        f"{m['filaments']} filaments)"
     )
-    ref = summary.get("theory")
-    if ref is not None and "chain_implicit_euler" in ref:
-        chain = ref["chain_implicit_euler"]
-        print(f"FE chain, implicit Euler at Δt = {scene.time.dt:g}: {chain:.5e} µm")
-        print(f"FE chain, Gibbs (Δt → 0):             {ref['chain_gibbs']:.5e} µm")
-        if "continuum" in ref:
-            print(f"continuum equipartition:              {ref['continuum']:.5e} µm")
-        print(f"deviation from the FE chain:          {ref['deviation_in_stderr']:+.2f} SE")
+    ref = summary.get("theory") or {}
+    for key, value in ref.items():
+        if key.startswith("chain_") or key == "continuum":
+            print(f"{key:<21s}= {value:.5e} µm")
+    if "deviation_in_stderr" in ref:
+        print(f"(mean - chain_scheme) / stderr_thermal = {ref['deviation_in_stderr']:+.2f}")
     print(
         f"Newton: {summary['newton']['iterations_per_step']:.2f} iterations/step, "
         f"{summary['newton']['failed_solves']} substep retries"
     )
+    # ## What was written
+    # ``summary.json`` and the figure by rank 0; each system's time series and
+    # final state by the rank that ran it.
+    out = Path(args.out)
+    for name in ["summary.json", *summary["figures"]]:
+        print(f"wrote {out / name}")
+    for folder in ("timeseries", "xdmf"):
+        files = sorted((out / folder).glob("system_*"))
+        if files:
+            print(f"wrote {len(files)} files in {out / folder}")

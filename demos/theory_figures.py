@@ -3,6 +3,7 @@
 Run::
 
     .venv/bin/python demos/theory_figures.py --out results/theory_figures
+    .venv/bin/mpirun -n 2 .venv/bin/python demos/theory_figures.py   # rank 0 draws, once
 
 Writes PNGs:
 
@@ -25,6 +26,8 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+
+from mpi4py import MPI
 
 import matplotlib
 
@@ -200,19 +203,22 @@ def main(argv=None) -> None:
     parser.add_argument("--out", default="results/theory_figures", help="output directory")
     args = parser.parse_args(argv)
     out = Path(args.out)
+    if MPI.COMM_WORLD.rank != 0:  # under mpirun: the figures are drawn once, by rank 0
+        return
     out.mkdir(parents=True, exist_ok=True)
-    for fig in (
-        fig_pinning,
-        fig_freedom,
-        fig_E_xi,
-        fig_persistence,
-        fig_correlation,
-        fig_arclength,
-        fig_prestress,
-        fig_force_controlled,
-    ):
+    figures = {
+        fig_pinning: "pinning.png",
+        fig_freedom: "freedom.png",
+        fig_E_xi: "E_xi.png",
+        fig_persistence: "persistence.png",
+        fig_correlation: "correlation.png",
+        fig_arclength: "arclength.png",
+        fig_prestress: "prestress.png",
+        fig_force_controlled: "force_controlled.png",
+    }
+    for fig, name in figures.items():
         fig(out)
-        print(f"wrote {fig.__name__}")
+        print(f"wrote {out / name}")
 
 
 if __name__ == "__main__":

@@ -1,26 +1,47 @@
 """The fenics-filament command line.
 
 fenics-filament run [SCENE] --out DIR runs a scene (the built-in main job
-when SCENE is omitted); fenics-filament check SCENE validates one and
-prints it resolved. The command line owns what only a terminal needs: the
-progress bar and the SIGINT/SIGTERM handling (a signal finishes the current
-step, writes checkpoints and stops; --resume continues).
+when SCENE is omitted); fenics-filament check SCENE validates one, prints it
+resolved and estimates its memory and time; fenics-filament merge DIR ... --out
+DIR combines the slices of a job array (run --systems A:B) into the summary
+one run of every system would have written.
+
+The command line owns what only a terminal needs: the progress bar (the
+systems of every rank), the result block at the end of a run
+(fenics_filament.io.console), the memory guard (fenics_filament.estimate)
+and the SIGINT/SIGTERM handling (a signal finishes the current step, writes
+checkpoints and stops; --resume continues). Every error is one line on
+stderr: exit code 2 for a problem with the input (scene, paths, flags,
+memory), 1 for a run that failed or stopped; FENICS_FILAMENT_DEBUG=1 shows
+the traceback of an unexpected error instead.
 """
 
 import argparse
+import os
 import signal
 import sys
-import time
 
 from fenics_filament.errors import RunIncomplete, SceneError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
+#: Environment variable: set to 1 to re-raise unexpected errors (with their traceback).
+DEBUG_ENV = "FENICS_FILAMENT_DEBUG"
+
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="fenics-filament", description=__doc__.split("\n\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="run a scene and write DIR/summary.json (+ XDMF)")
+    parser = argparse.ArgumentParser(
+        prog="fenics-filament",
+        description=__doc__.split("\n\n")[1].replace("\n", " "),
+        epilog="fenics-filament COMMAND --help describes a command.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    run = sub.add_parser(
+        "run",
+        help="run a scene and write DIR/summary.json (+ XDMF)",
+        description="Run a scene; write DIR/summary.json, per-system results and checkpoints. "
+        "Under mpirun the systems are dealt to the ranks.",
+    )
     run.add_argument(
         "scene", nargs="?", help="scene TOML file (default: the built-in main job, see README)"
     )
@@ -35,7 +56,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--systems",
         metavar="A:B",
-        help="run only systems A … B-1 of the ensemble (one job of a job array)",
+        help="run only systems A … B-1 of the ensemble (one job of a job array; "
+        "combine the slices with fenics-filament merge)",
     )
     bar = run.add_mutually_exclusive_group()
     bar.add_argument(
@@ -46,8 +68,30 @@ def _parser() -> argparse.ArgumentParser:
         help="show a progress bar (default: when stderr is a terminal)",
     )
     bar.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
-    check = sub.add_parser("check", help="validate a scene file and print it resolved")
+    check = sub.add_parser(
+        "check",
+        help="validate a scene file, print it resolved, estimate memory and time",
+        description="Validate a scene file; print it resolved (JSON, stdout) and a rough "
+        "memory and time estimate (stderr).",
+    )
     check.add_argument("scene", help="scene TOML file")
+    check.add_argument(
+        "--ranks", type=int, default=1, help="MPI ranks to estimate the time for (default 1)"
+    )
+    merge = sub.add_parser(
+        "merge",
+        help="combine the slices of a job array into one summary.json",
+        description="Combine result folders of run --systems A:B (same scene, no gaps, no "
+        "overlaps) into OUT/summary.json, the summary one run of every system writes.",
+    )
+    merge.add_argument("dirs", nargs="+", metavar="DIR", help="result folders of the slices")
+    merge.add_argument("--out", required=True, help="folder for the merged summary.json")
+    merge.add_argument(
+        "--overwrite", action="store_true", help="replace a summary.json already in OUT"
+    )
+    merge.add_argument(
+        "--scene", help="the scene TOML file (default: the scene in the slices' summary.json)"
+    )
     return parser
 
 
@@ -74,64 +118,119 @@ class StopFlag:
             signal.signal(sig, handler)
 
 
-class ProgressBar:
-    """A one-line progress bar with ETA on stderr."""
+def progress_bar(total: int, unit: str, enabled: bool):
+    """A tqdm bar on stderr (rate and ETA); disabled: a no-op with the same methods."""
+    from tqdm import tqdm
 
-    def __init__(self, total: int, enabled: bool):
-        self.total, self.enabled = max(total, 1), enabled
-        self.done, self.start, self.last = 0, time.perf_counter(), 0.0
+    return tqdm(
+        total=total,
+        unit=unit,
+        disable=not enabled,
+        file=sys.stderr,
+        mininterval=0.5,
+        smoothing=0.05,
+        dynamic_ncols=True,
+    )
 
-    def __call__(self, n: int) -> None:
-        self.done += n
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if now - self.last < 0.2 and self.done < self.total:
-            return
-        self.last = now
-        rate = self.done / (now - self.start) if now > self.start else 0.0
-        eta = (self.total - self.done) / rate if rate > 0 else float("nan")
-        frac = min(self.done / self.total, 1.0)
-        bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
-        eta_text = time.strftime("%H:%M:%S", time.gmtime(eta)) if eta == eta else "--:--:--"
-        sys.stderr.write(f"\r[{bar}] {100 * frac:5.1f}%  ETA {eta_text}")
-        sys.stderr.flush()
 
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+class _Exit(Exception):
+    """Stop with this exit code after one line on stderr."""
+
+    def __init__(self, code: int, message: str):
+        self.code, self.message = code, message
+        super().__init__(message)
 
 
 def _error(text: str) -> None:
-    print(f"fenics-filament: {text}", file=sys.stderr)
+    print(f"fenics-filament: {text}", file=sys.stderr, flush=True)
 
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    try:
+        return {"check": _check, "run": _run, "merge": _merge}[args.command](args)
+    except _Exit as exc:
+        _error(exc.message)
+        return exc.code
+    except SceneError as exc:
+        _error(str(exc))
+        return EXIT_USAGE
+    except Exception as exc:  # noqa: BLE001  (one line, never a traceback)
+        if os.environ.get(DEBUG_ENV, "") not in ("", "0"):
+            raise
+        _error(
+            f"unexpected error: {type(exc).__name__}: {exc} "
+            f"(set {DEBUG_ENV}=1 to see the traceback)"
+        )
+        return EXIT_FAILED
+
+
+def _load(args):
     # Validation first: no dolfinx import (and no JIT) before the scene is known good.
-    from fenics_filament.io.scene import load_scene, main_scene, scene_json
+    from fenics_filament.io.scene import load_scene, main_scene
 
     try:
-        scene = load_scene(args.scene) if args.scene else main_scene()
+        return load_scene(args.scene) if args.scene else main_scene()
     except SceneError as exc:
-        _error(f"invalid scene: {exc}")
-        return EXIT_USAGE
-    if args.command == "check":
-        print(scene_json(scene))
-        return EXIT_OK
+        raise _Exit(EXIT_USAGE, f"invalid scene: {exc}") from None
 
+
+def _check(args) -> int:
+    from fenics_filament.estimate import available_memory, estimate
+    from fenics_filament.io.console import NOTHING_TO_COMPUTE
+    from fenics_filament.io.scene import scene_json
+
+    scene = _load(args)
+    print(scene_json(scene))
+    cost = estimate(scene, ranks=max(args.ranks, 1))
+    print(cost.describe(available_memory()), file=sys.stderr)
+    if cost.nothing_to_compute:
+        print(NOTHING_TO_COMPUTE, file=sys.stderr)
+    return EXIT_OK
+
+
+def _memory_guard(scene, comm) -> None:
+    """Refuse (every rank alike) a scene whose estimate exceeds this node's free memory."""
+    from mpi4py import MPI
+
+    from fenics_filament.estimate import available_memory, estimate, memory_problem
+
+    try:
+        node = comm.Split_type(MPI.COMM_TYPE_SHARED)
+        ranks_here = node.size
+        node.Free()
+    except Exception:  # noqa: BLE001  (an MPI without shared-memory split: assume one node)
+        ranks_here = comm.size
+    problem = memory_problem(estimate(scene, ranks=comm.size), ranks_here, available_memory())
+    problems = comm.allgather(problem)
+    first = next((p for p in problems if p), None)
+    if first:
+        raise SceneError("memory", first)
+
+
+def _run(args) -> int:
+    scene = _load(args)
     import dolfinx_solver  # noqa: F401  (must precede dolfinx)
     from mpi4py import MPI
 
-    from fenics_filament.ensemble.runner import run_scene
-    from fenics_filament.ensemble.tasks import task_for
-
     comm = MPI.COMM_WORLD
+    _memory_guard(scene, comm)  # before any dolfinx object is built
+
+    from fenics_filament.ensemble.runner import parse_systems, run_scene
+    from fenics_filament.ensemble.tasks import task_for
+    from fenics_filament.io.console import result_block
+
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     task = task_for(scene, args.out)
-    total = sum(task.units(k) for k in range(task.systems))
-    bar = ProgressBar(total // comm.size, show and comm.rank == 0)
+    chosen = parse_systems(args.systems, task.systems)
+    total = sum(task.units(k) for k in chosen)
+    unit = "step" if task.mode == "brownian" else "system"
+    bar = progress_bar(total, unit, show and comm.rank == 0)
+
+    def notify(text):
+        bar.clear()
+        _error(text)
+
     try:
         with StopFlag() as stop:
             summary = run_scene(
@@ -142,19 +241,28 @@ def main(argv=None) -> int:
                 overwrite=args.overwrite,
                 systems=args.systems,
                 stop=stop,
-                progress=bar,
+                progress=bar.update,
+                notify=notify,
             )
-    except SceneError as exc:
-        bar.close()
-        _error(str(exc))
-        return EXIT_USAGE
     except RunIncomplete as exc:
-        bar.close()
+        bar.close()  # before the message, so that it starts on a line of its own
         _error(str(exc))
         return EXIT_FAILED
-    bar.close()
+    finally:
+        bar.close()
     if summary is not None:
-        print(f"fenics-filament: wrote {args.out}/summary.json")
+        print(result_block(summary, args.out), flush=True)
+    return EXIT_OK
+
+
+def _merge(args) -> int:
+    import dolfinx_solver  # noqa: F401  (must precede dolfinx)
+
+    from fenics_filament.ensemble.merge import merge
+    from fenics_filament.io.console import result_block
+
+    summary = merge(args.dirs, args.out, overwrite=args.overwrite, scene_file=args.scene)
+    print(result_block(summary, args.out), flush=True)
     return EXIT_OK
 
 

@@ -1,4 +1,4 @@
-"""Units and physical constants (µm, s, pN; energies in pN·µm). See SPEC.md "Units"."""
+"""Units and physical constants (µm, s, pN; energies in pN·µm): docs/conventions.md."""
 
 #: Boltzmann constant in pN·µm/K.
 BOLTZMANN = 1.380649e-5

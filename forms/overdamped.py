@@ -7,7 +7,7 @@ covariance of the thermal loads) are in ``docs/dynamics.md``; equation
 numbers below refer to that file.
 
 Two time schemes share the drag and thermal terms: the split midpoint
-(:func:`split_midpoint_internal_work`, Eq. (D10), the default) and implicit
+(:func:`split_midpoint_internal_work`, Eq. (D11), the default) and implicit
 Euler for the overdamped balance of drag, elastic, external, potential and
 thermal virtual work (docs/dynamics.md, Eq. (D1)):
 
@@ -72,7 +72,7 @@ def midpoint_state(u, theta, u_n, theta_n):
 
 
 def split_midpoint_internal_work(u, theta, u_n, theta_n, v, eta, t0, EA, GAs, EI, dx):
-    r"""Internal virtual work of the split midpoint step, docs/dynamics.md Eq. (D10).
+    r"""Internal virtual work of the split midpoint step, docs/dynamics.md Eq. (D11).
 
     .. math::
         \int \big[N(w)\,\delta\Gamma_1(w_{n+1/2}) + Q(w)\,\delta\Gamma_2(w_{n+1/2})

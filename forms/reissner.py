@@ -5,7 +5,7 @@ UFL objects (coefficients, test functions, constants, measures) and returns
 UFL expressions or forms. The FE side (:mod:`fenics_filament.fe.system`) builds
 the spaces and the measures and hands them in.
 
-Kinematics (SPEC.md, "The filament"). The reference configuration is
+Kinematics (docs/conventions.md, "The filament"). The reference configuration is
 straight, with unit tangent :math:`\mathbf t_0` (the mesh direction) and
 arclength :math:`s`. Unknowns: displacement :math:`\mathbf u = (u_x, u_y)`
 and cross-section rotation :math:`\theta`, measured from the x axis. The
@@ -52,7 +52,7 @@ def director_frame(theta):
 
 
 def material_strains(u, theta, t0):
-    r"""Axial, shear and bending strains :math:`(\Gamma_1, \Gamma_2, K)` (SPEC.md)."""
+    r"""Axial, shear and bending strains :math:`(\Gamma_1, \Gamma_2, K)` (docs/conventions.md)."""
     dr_ds = t0 + reference_tangent_derivative(u, t0)
     t1, t2 = director_frame(theta)
     axial = ufl.dot(dr_ds, t1) - 1

@@ -1,6 +1,7 @@
 """The command line end to end: a static scene in serial and under mpirun."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -77,3 +78,54 @@ def test_a_solve_that_cannot_converge_is_one_clear_line(tmp_path):
     assert run.returncode == 1
     assert "did not converge" in run.stderr and "Traceback" not in run.stderr
     assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def _one_line_error(run, *names):
+    assert run.returncode == 2, run.stderr
+    assert "Traceback" not in run.stderr and len(run.stderr.strip().splitlines()) == 1
+    for name in names:
+        assert name in run.stderr
+
+
+def test_bad_paths_are_one_line_errors(tmp_path):
+    (tmp_path / "scene.toml").write_text(SCENE)
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "file").write_text("")
+    _one_line_error(run_cli(["run", "folder", "--out", "out"], tmp_path), "folder is a directory")
+    _one_line_error(
+        run_cli(["run", "scene.toml", "--out", "file/out"], tmp_path), "file is not a directory"
+    )
+    _one_line_error(run_cli(["check", "folder"], tmp_path), "folder is a directory")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder anyway")
+def test_unwritable_out_is_one_line_error(tmp_path):
+    (tmp_path / "scene.toml").write_text(SCENE)
+    (tmp_path / "locked").mkdir(mode=0o500)
+    try:
+        run = run_cli(["run", "scene.toml", "--out", "locked/out"], tmp_path)
+    finally:
+        (tmp_path / "locked").chmod(0o700)
+    _one_line_error(run, "locked is not writable")
+
+
+def test_memory_guard_refuses_a_huge_scene_and_check_estimates_it(tmp_path):
+    from fenics_filament.estimate import BYTES_PER_ELEMENT
+
+    (tmp_path / "huge.toml").write_text(SCENE.replace("elements = 20", "elements = 100000000"))
+    need = f"{BYTES_PER_ELEMENT * 1e8 / 1024**3:.3g} GB"  # the system dominates
+    check = run_cli(["check", "huge.toml"], tmp_path)
+    assert check.returncode == 0, check.stderr
+    assert f"peak memory ≈ {need} per rank" in check.stderr and "wall time ≈" in check.stderr
+    run = run_cli(["run", "huge.toml", "--out", "out"], tmp_path)
+    _one_line_error(run, f"memory: the scene needs ≈ {need}", "available (MemAvailable)")
+    assert not (tmp_path / "out").exists()
+
+
+def test_help_is_plain_text():
+    for args in (["--help"], ["run", "--help"], ["merge", "--help"]):
+        text = run_cli(args, ".").stdout
+        assert "usage: fenics-filament" in text
+        assert "``" not in text and ":func:" not in text and ":mod:" not in text
+    assert "--no-progress" in run_cli(["run", "--help"], ".").stdout

@@ -26,7 +26,17 @@ def test_demo_runs(demo, ranks, tmp_path):
         cmd = [str(BIN / "mpirun"), "-n", str(ranks), *cmd]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=tmp_path)
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-4000:]
-    assert any(tmp_path.iterdir()), "the demo wrote nothing"
+    # Every "wrote PATH" line names a file that exists, once: under mpirun the
+    # figures and the summary come from rank 0 alone.
+    wrote = [line.split(" ", 1)[1] for line in run.stdout.splitlines() if line.startswith("wrote ")]
+    assert wrote, "the demo reports no file written:\n" + run.stdout[-2000:]
+    assert len(wrote) == len(set(wrote)), f"files reported more than once: {wrote}"
+    files = [
+        Path(w) if Path(w).is_absolute() else tmp_path / w for w in wrote if " files in " not in w
+    ]
+    for path in files:
+        assert path.is_file() and path.stat().st_size > 0, f"{path} reported but not written"
+    assert any(p.suffix == ".png" for p in files), f"no figure among {wrote}"
 
 
 def test_every_demo_is_listed():

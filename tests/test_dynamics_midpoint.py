@@ -1,4 +1,4 @@
-"""The split midpoint scheme (docs/dynamics.md, Eqs. (D10)–(D12)).
+"""The split midpoint scheme (docs/dynamics.md, Eqs. (D11)–(D13)).
 
 1. Linear analysis on the assembled chain: the stationary covariance of the
    linearised step (end-of-step stiff section forces K_end, midpoint bending

@@ -1,7 +1,8 @@
 """Sampled spectra against the exact ensemble sums of fenics_filament.theory.ensemble.
 
 Tolerances: |sample mean - exact| < 4 standard errors of the sample mean (fixed seeds).
-Settles SPEC.md's factor 1/2: the force variance on a bulk line of the sine box, and
+Settles the box-edge versus bulk factor 1/2 (docs/conventions.md): the force variance
+on a bulk line of the sine box, and
 along any line of the stationary (periodic) field, is half the box-edge value that
 Eq. force-variance gives.
 """

@@ -78,7 +78,7 @@ def test_defaults_are_the_papers_filament():
     assert f.youngs_modulus == 1.3e10 and f.poisson_ratio == 0.3
     assert scene.environment.temperature == 293.0
     assert (scene.supports.left.type, scene.supports.right.type) == ("pinned", "roller")
-    # l_P = EI / k_B T ≈ 14 µm (SPEC.md)
+    # l_P = EI / k_B T ≈ 14 µm (docs/conventions.md)
     assert f.bending_stiffness / (1.380649e-5 * 293.0) == pytest.approx(13.8, abs=0.1)
 
 

@@ -24,6 +24,7 @@ from fenics_filament.io.scene import Scene, fixes_rigid_motion
 from fenics_filament.physics.athermal import THEORY_MODES
 from fenics_filament.physics.overdamped import OverdampedStepper
 from fenics_filament.physics.static import solve_static
+from fenics_filament.potentials import sample_field
 from fenics_filament.theory import ensemble as theory_ensemble
 from fenics_filament.theory import strong_tension, thermal
 
@@ -96,7 +97,7 @@ def thermal_reference(scene) -> dict | None:
         "chain_implicit_euler": euler,
         "note": "per filament, V0 = 0, linearised about the static state; chain_scheme: the "
         "exact stationary mean of the time scheme run (midpoint: the chain's Gibbs value, "
-        "docs/dynamics.md Eq. (D12); implicit_euler: its finite-dt mean)",
+        "docs/dynamics.md Eq. (D13); implicit_euler: its finite-dt mean)",
     }
     tau = scene.end_tension
     if left.type == "pinned" and tau is not None and tau > 0:
@@ -155,4 +156,44 @@ def athermal_reference(scene: Scene) -> dict:
             paper["equation"] = "Delta-L-large-bending"
             paper["limit"] = strong_tension.excess_length_large_bending(L0, kappa, V0, xi)
         out["paper"] = paper
+    return out
+
+
+def unresolved_modes(scene: Scene) -> dict | None:
+    r"""The equilibrium ⟨ΔL⟩ of the modes the mesh does not carry, and when it may be added.
+
+    The chain's Gibbs ⟨ΔL⟩ falls short of the continuum because a mesh of N
+    elements has no bending modes beyond n ≈ N. In equilibrium the
+    unresolved modes are independent of the resolved ones, so their exact
+    contribution, ``continuum − chain_gibbs`` of the filament at V0 = 0
+    (:func:`thermal_reference`), is added to a measured ⟨ΔL⟩ to estimate the
+    continuum answer. With a potential this holds while the potential's
+    curvature k is negligible against the bending stiffness of the first
+    unresolved mode, κ z_{N+1}⁴ (z_n = nπ/L0): ``validity`` = k / (κ z_{N+1}⁴),
+    with k the largest |∂²V/∂y²| of realisation 0 at the filaments' nodes
+    (must be ≪ 1). None when no continuum reference exists (T = 0, no
+    pinned–roller under tension).
+    """
+    if scene.is_static or scene.environment.temperature == 0:
+        return None
+    ref = thermal_reference(dataclasses.replace(scene, potential=None))
+    if ref is None or "continuum" not in ref or "chain_gibbs" not in ref:
+        return None
+    f = scene.filament
+    out = {
+        "correction": ref["continuum"] - ref["chain_gibbs"],
+        "note": "continuum - chain_gibbs at V0 = 0: the equilibrium <ΔL> of the modes n > N "
+        "the mesh does not carry; excess_length.mean_with_unresolved_modes adds it",
+    }
+    if scene.potential is not None:
+        z = (f.elements + 1) * np.pi / f.length
+        x = f.origin[0] + np.linspace(0.0, f.length, f.elements + 1)
+        points = np.concatenate(
+            [np.column_stack([x, np.full_like(x, f.line_y(i))]) for i in range(f.count)]
+        )
+        _, _, hessian = sample_field(scene.potential, 0).evaluate(points)
+        curvature = float(np.max(np.abs(hessian[:, 1, 1])))
+        out["potential_curvature"] = curvature
+        out["validity"] = curvature / (f.bending_stiffness * z**4)
+        out["note"] += "; validity = potential curvature / (κ z_{N+1}^4), must be << 1"
     return out

@@ -27,6 +27,8 @@ interrupted: each system's noise and field are keyed by its index
 
 import json
 import os
+import shutil
+import threading
 import time
 from pathlib import Path
 
@@ -36,7 +38,9 @@ from fenics_filament.ensemble import checkpoint as store
 from fenics_filament.ensemble.tasks import Interrupted, task_for
 from fenics_filament.errors import RunIncomplete, SceneError
 from fenics_filament.fe.newton import NewtonFailure
+from fenics_filament.io.console import NOTHING_TO_COMPUTE, nothing_to_compute
 from fenics_filament.io.output import gather_systems, write_json
+from fenics_filament.io.plots import write_run_figures
 from fenics_filament.io.scene import Scene
 from fenics_filament.physics.overdamped import StepFailure
 
@@ -48,6 +52,88 @@ CHECKPOINT_EVERY = 1000
 
 #: Environment variable overriding :data:`CHECKPOINT_EVERY` (test hook).
 CHECKPOINT_EVERY_ENV = "FENICS_FILAMENT_CHECKPOINT_EVERY"
+
+
+#: Folder of ``out`` where the ranks > 0 post their progress counts (removed after a run).
+PROGRESS_DIR = ".progress"
+
+#: Seconds between two progress posts of a rank (and between two reads on rank 0).
+PROGRESS_EVERY = 0.5
+
+
+class SharedProgress:
+    """``progress(n)`` of every rank, counted on rank 0 (never hangs, never raises).
+
+    A rank > 0 posts its running total to ``out/.progress/rank_R`` (atomic
+    replace, at most every :data:`PROGRESS_EVERY` s, and once more at the
+    end); on rank 0 a daemon thread reads the posts every
+    :data:`PROGRESS_EVERY` s and forwards the increase, so the bar moves
+    even while rank 0 waits for the others. A file that cannot be written or
+    read is skipped (the bar is then late, never wrong about results).
+    """
+
+    def __init__(self, out: Path, comm, progress):
+        self.dir, self.rank, self.size = Path(out) / PROGRESS_DIR, comm.rank, comm.size
+        self.progress, self.mine, self.last = progress, 0, 0.0
+        self._seen, self._lock = {}, threading.Lock()
+        self._done = threading.Event()
+        self._thread = None
+        if self.size > 1 and self.rank == 0:
+            self._thread = threading.Thread(target=self._poll, daemon=True)
+            self._thread.start()
+
+    def __call__(self, n: int) -> None:
+        self.mine += n
+        if self.size == 1 or self.rank == 0:
+            self._forward(n)
+        elif time.monotonic() - self.last >= PROGRESS_EVERY:
+            self._post()
+
+    def _forward(self, n: int) -> None:
+        with self._lock:
+            try:
+                self.progress(n)
+            except Exception:  # noqa: BLE001  (a progress bar never costs a run)
+                pass
+
+    def _post(self) -> None:
+        self.last = time.monotonic()
+        try:
+            self.dir.mkdir(exist_ok=True)
+            tmp = self.dir / f".rank_{self.rank}.tmp"
+            tmp.write_text(str(self.mine))
+            os.replace(tmp, self.dir / f"rank_{self.rank}")
+        except OSError:
+            pass
+
+    def _read(self) -> None:
+        for rank in range(1, self.size):
+            try:
+                count = int((self.dir / f"rank_{rank}").read_text())
+            except (OSError, ValueError):
+                continue
+            more = count - self._seen.get(rank, 0)
+            if more > 0:
+                self._seen[rank] = count
+                self._forward(more)
+
+    def _poll(self) -> None:
+        while not self._done.wait(PROGRESS_EVERY):
+            self._read()
+
+    def flush(self) -> None:
+        """A rank's final post (call before the collective that ends the run)."""
+        if self.size > 1 and self.rank > 0:
+            self._post()
+
+    def close(self) -> None:
+        """Rank 0, after every rank flushed: the last counts, then remove the posts."""
+        if self._thread is None:
+            return
+        self._done.set()
+        self._thread.join(timeout=5)
+        self._read()
+        shutil.rmtree(self.dir, ignore_errors=True)
 
 
 def _never():
@@ -121,7 +207,7 @@ def prepare_output(scene: Scene, out: Path, resume: bool, overwrite: bool) -> di
     if not parent.is_dir():
         raise SceneError("--out", f"{parent} is not a directory, so {out} cannot be made")
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise SceneError("--out", f"{parent} is not writable")
+        raise SceneError("--out", f"{parent} is not writable, so {out} cannot be made")
     if resume and overwrite:
         raise SceneError("--resume", "--resume and --overwrite exclude each other")
     found = store.existing_results(out)
@@ -145,7 +231,18 @@ def prepare_output(scene: Scene, out: Path, resume: bool, overwrite: bool) -> di
             )
         for path in found:
             path.unlink(missing_ok=True)
+    if nothing_to_compute(scene):
+        notes["nothing_to_compute"] = NOTHING_TO_COMPUTE
     return notes
+
+
+def _make_output(out: Path) -> None:
+    """``out``, checked writable, without a stale ``out/.progress``."""
+    out.mkdir(parents=True, exist_ok=True)
+    probe = out / ".write_test"
+    probe.write_text("")
+    probe.unlink()
+    shutil.rmtree(out / PROGRESS_DIR, ignore_errors=True)
 
 
 def run_scene(
@@ -157,13 +254,17 @@ def run_scene(
     systems: str | None = None,
     stop=_never,
     progress=_ignore,
+    notify=_ignore,
 ) -> dict | None:
     """Run ``scene`` into ``out``; the summary on rank 0 (None elsewhere).
 
     ``systems``: a slice ``"A:B"`` of the ensemble (default all); ``stop()``
     returns the reason to stop (e.g. a signal's name) or None, polled between
     steps; ``progress(n)`` is told of ``n`` more units done (steps of a
-    Brownian system, one static solve). Raises :class:`SceneError` before
+    Brownian system, one static solve; on rank 0 the units of every rank,
+    see :class:`SharedProgress`); ``notify(text)`` (rank 0) is told each
+    note (e.g. a resume with nothing to resume) as soon as it is known.
+    Raises :class:`SceneError` before
     anything runs when ``out`` or ``systems`` is wrong, and
     :class:`RunIncomplete` after an interruption or a failure (with
     checkpoints and ``incomplete.json`` written).
@@ -176,15 +277,22 @@ def run_scene(
     if comm.rank == 0:
         try:
             notes = prepare_output(scene, out, resume, overwrite)
-            out.mkdir(parents=True, exist_ok=True)
-        except (SceneError, OSError) as exc:
+            _make_output(out)
+        except SceneError as exc:
             error, notes = exc, {}
+        except OSError as exc:  # one line naming the path, never a traceback
+            error, notes = SceneError("--out", f"cannot write to {out}: {exc.strerror}"), {}
     error = comm.bcast(error, root=0)
     if error is not None:
         raise error
     notes = comm.bcast(notes if comm.rank == 0 else None, root=0)
+    if comm.rank == 0:
+        for note in notes.values():
+            notify(note)
 
     mine = list(chosen[comm.rank :: comm.size])
+    shared = SharedProgress(out, comm, progress)
+    progress = shared
     ctx = RunContext(scene, out, resume, stop, progress)
     results, status, message, failure = [], 0, "", None
     try:
@@ -210,7 +318,9 @@ def run_scene(
         status, message = 2, f"rank {comm.rank}: the solve did not converge: {exc}"
     except Exception as exc:  # noqa: BLE001  (every rank reaches the collectives below)
         status, message, failure = 3, f"rank {comm.rank}: {exc!r}", exc
+    shared.flush()
     worst = comm.allreduce(status, op=MPI.MAX)
+    shared.close()
     messages = [m for m in comm.gather(message, root=0) or [] if m]
     gathered = gather_systems(comm, [_strip(r) for r in results])
     if worst:
@@ -243,6 +353,23 @@ def run_scene(
         summary["notes"] = notes
     summary["wall_time"] = time.perf_counter() - start
     summary["ranks"] = comm.size
+    return write_summary(summary, out)
+
+
+def write_summary(summary: dict, out: Path, draw_in: Path | None = None) -> dict:
+    """Write ``out/summary.json`` and the run's figures (also what ``merge`` writes).
+
+    ``draw_in``: the folder whose files the figures are drawn from (default
+    ``out``); the figures are moved to ``out``.
+    """
+    write_json(out / "summary.json", summary)
+    figures = write_run_figures(summary, out if draw_in is None else draw_in)
+    for path in figures:
+        if path.parent != out:
+            os.replace(path, out / path.name)
+    summary["figures"] = [p.name for p in figures]
+    if not summary["figures"]:
+        summary.setdefault("notes", {})["figures"] = "no figure could be drawn"
     write_json(out / "summary.json", summary)
     return summary
 

@@ -22,7 +22,12 @@ import time
 import h5py
 import numpy as np
 
-from fenics_filament.analysis.references import athermal_reference, deviation, thermal_reference
+from fenics_filament.analysis.references import (
+    athermal_reference,
+    deviation,
+    thermal_reference,
+    unresolved_modes,
+)
 from fenics_filament.analysis.statistics import ensemble_statistics, mean_and_error
 from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.system import FilamentSystem, filament_results
@@ -311,6 +316,14 @@ class BrownianTask:
             )
         if reference is not None:
             summary["theory"] = reference
+        try:
+            unresolved = unresolved_modes(self.scene)
+        except Exception as exc:  # noqa: BLE001
+            unresolved = {"error": f"unresolved_modes failed: {exc!r}"}
+        if unresolved is not None and "correction" in unresolved:
+            summary.setdefault("theory", {})["unresolved_modes"] = unresolved
+            el = summary["excess_length"]
+            el["mean_with_unresolved_modes"] = el["mean"] + unresolved["correction"]
         return summary
 
 

@@ -1,9 +1,10 @@
 """PETSc SNES set-up shared by every nonlinear solve, with checked convergence.
 
 Each problem gets a unique ``petsc_options_prefix``; every solve checks the
-converged reason, so a failed Newton solve never passes silently (see
-DOLFINX-0.11-NOTES.md: a failure is otherwise silent and later solves give
-NaN).
+converged reason, so a failed Newton solve never passes silently: in DOLFINx
+0.11 a failed SNES solve raises nothing unless asked to
+(``snes_error_if_not_converged`` or a check of ``getConvergedReason() > 0``),
+and after one silent failure later solves quietly give NaN in 0 iterations.
 """
 
 import itertools

@@ -124,7 +124,7 @@ def overdamped_problem(
     scheme: str = "midpoint",
     name: str = "overdamped",
 ) -> OverdampedProblem:
-    r"""One time step of the overdamped beam, docs/dynamics.md Eqs. (D1), (D10).
+    r"""One time step of the overdamped beam, docs/dynamics.md Eqs. (D1), (D11).
 
     .. math::
         F(w; w_n, \mathbf f_{th}) = \text{drag}(w - w_n)/\Delta t + \delta\Pi_{int}

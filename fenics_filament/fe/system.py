@@ -306,7 +306,7 @@ class FilamentSystem:
         return np.array([[a[e.ux], a[e.uy], a[e.theta]] for e in ends])
 
     def excess_length(self) -> np.ndarray:
-        """ΔL = −u_x(L0) at each filament's right end (SPEC.md), minus u_x(0)."""
+        """ΔL = −u_x(L0) at each filament's right end (docs/conventions.md), minus u_x(0)."""
         left, right = self.end_state(self.left_ends), self.end_state(self.right_ends)
         return -(right[:, 0] - left[:, 0])
 

@@ -16,7 +16,7 @@ from mpi4py import MPI
 import numpy as np
 from dolfinx import fem, io, mesh
 
-from fenics_filament.io.output import BeamWriter
+from fenics_filament.io.output import BeamWriter, single_collection_xdmf
 
 #: Mesh cells per shortest wavelength of the field, and the cap per box side.
 CELLS_PER_WAVELENGTH = 8
@@ -51,6 +51,7 @@ def write_field_xdmf(field, path: str | Path, resolution=None) -> None:
         xdmf.write_mesh(box)
         xdmf.write_function(Vf)
         xdmf.write_function(force)
+    single_collection_xdmf(path)
 
 
 def plot_field(field, lines, path: str | Path, reference=None, title: str = "") -> float:

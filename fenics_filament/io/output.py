@@ -1,7 +1,13 @@
-"""Output: summary.json and XDMF of the beam state."""
+"""Output: summary.json and XDMF of the beam state.
+
+XDMF files are written by DOLFINx and then put in the layout every common
+reader understands (:func:`single_collection_xdmf`): ParaView (either XDMF
+reader) and ``meshio.xdmf.TimeSeriesReader``.
+"""
 
 import json
 import os
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from mpi4py import MPI
@@ -43,12 +49,62 @@ def gather_systems(comm, results: list[dict]) -> list[dict] | None:
     return sorted((r for part in gathered for r in part), key=lambda r: r["system"])
 
 
+_XINCLUDE = "https://www.w3.org/2001/XInclude"
+
+
+def single_collection_xdmf(path: str | Path) -> None:
+    """Rewrite a DOLFINx XDMF file (the XML only; the HDF5 data is untouched) so meshio reads it.
+
+    DOLFINx writes the mesh grid, then one temporal collection per function,
+    and spells a 1D cell ``PolyLine``. meshio 5.3 knows only the XDMF
+    spelling ``Polyline`` (ParaView reads either: its readers compare the
+    topology type case-insensitively) and reads one temporal collection
+    only. The result: the mesh grid, then ONE temporal collection whose grid
+    at each time carries the attributes of every function written then.
+    Idempotent; a file with a single collection keeps its attributes.
+    """
+    path = Path(path)
+    ET.register_namespace("xi", _XINCLUDE)
+    tree = ET.parse(path)
+    domain = tree.getroot().find("Domain")
+    for topology in domain.iter("Topology"):
+        if topology.get("TopologyType") == "PolyLine":
+            topology.set("TopologyType", "Polyline")
+    collections = [g for g in domain.findall("Grid") if g.get("CollectionType") == "Temporal"]
+    if len(collections) > 1:
+        by_time: dict[str, ET.Element] = {}
+        for collection in collections:
+            for grid in collection.findall("Grid"):
+                value = grid.find("Time").get("Value")
+                if value not in by_time:
+                    grid.set("Name", "functions")
+                    by_time[value] = grid
+                else:
+                    by_time[value].extend(grid.findall("Attribute"))
+            domain.remove(collection)
+        merged = ET.SubElement(
+            domain,
+            "Grid",
+            {"Name": "functions", "GridType": "Collection", "CollectionType": "Temporal"},
+        )
+        merged.extend(sorted(by_time.values(), key=lambda g: float(g.find("Time").get("Value"))))
+    ET.indent(tree)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tree.write(tmp, encoding="unicode", xml_declaration=True)
+    os.replace(tmp, path)
+
+
 class BeamWriter:
-    """XDMF time series of displacement and rotation of one system (one process)."""
+    """XDMF time series of displacement and rotation of one system (one process).
+
+    On :meth:`close` the file is put in the single-collection layout of
+    :func:`single_collection_xdmf` (ParaView and meshio).
+    """
 
     def __init__(self, system, path: str | Path):
         """``system``: a :class:`~fenics_filament.fe.system.FilamentSystem`."""
         self.system = system
+        self.path = Path(path)
         self.file = io.XDMFFile(MPI.COMM_SELF, str(path), "w")
         self.file.write_mesh(system.mesh)
         self.u, self.theta = system.output_functions()
@@ -62,7 +118,11 @@ class BeamWriter:
         self.file.flush()
 
     def close(self) -> None:
+        if self.file is None:
+            return
         self.file.close()
+        self.file = None
+        single_collection_xdmf(self.path)
 
     def __enter__(self):
         return self

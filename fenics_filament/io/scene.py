@@ -6,7 +6,7 @@ table. Every problem (an unknown key, a wrong type, a non-physical value) is
 reported as a :class:`~fenics_filament.errors.SceneError` whose message
 starts with the dotted key, before anything is built or run.
 
-Defaults are the paper's filament (SPEC.md, "The filament").
+Defaults are the paper's filament (docs/conventions.md, "The filament").
 """
 
 import dataclasses

@@ -7,15 +7,16 @@ A scene with a ``[potential]`` and no ``[time]`` section. System ``k`` of
 ``potential.seed`` and the system index; ``ensemble.seed`` is the seed of the
 thermal noise of Brownian runs and does not enter a static run (it is recorded
 in the summary). Temperature does not enter a static equilibrium either: the
-result is the T = 0 (athermal, "thermal part absent") shape of SPEC.md.
+result is the T = 0 (athermal, "thermal part absent") shape (docs/conventions.md).
 
 Each system's filaments are solved together (one mesh, one Newton solve): first
 the end loads alone, then the potential ramped in (:class:`CoupledStaticSolver`,
 the two stages of :func:`fenics_filament.physics.static.solve_static` with the coupling
 attached to the SNES).
 
-Excess length. The summary gives, per filament, SPEC.md's ΔL = −u_x(L0) + u_x(0)
-(``excess_length``), which for a Reissner beam includes the axial stretch
+Excess length. The summary gives, per filament, the end-displacement
+ΔL = −u_x(L0) + u_x(0) (docs/conventions.md; ``excess_length``), which for a
+Reissner beam includes the axial stretch
 (−τL0/EA at tension τ), and the **geometric** excess length
 ``excess_length_geometric`` = contour length − end-to-end projection on x of the
 deformed centreline (the nodal polygon), the ΔL of the inextensible theory

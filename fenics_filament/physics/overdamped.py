@@ -67,7 +67,7 @@ class StepStatistics:
 
 
 class OverdampedStepper:
-    """Time steps of ``system`` (docs/dynamics.md, Eqs. (D1)–(D10)).
+    """Time steps of ``system`` (docs/dynamics.md, Eqs. (D1)–(D13)).
 
     Parameters
     ----------
@@ -79,7 +79,7 @@ class OverdampedStepper:
     seed, system_index: the key of the thermal noise (``ensemble.seed`` and
         the system); :meth:`set_system` changes the system.
     max_depth: how many times a failed step may be bisected.
-    scheme: ``"midpoint"`` (the split midpoint, Eq. (D10)) or ``"implicit_euler"`` (Eq. (D1)).
+    scheme: ``"midpoint"`` (the split midpoint, Eq. (D11)) or ``"implicit_euler"`` (Eq. (D1)).
     """
 
     def __init__(
@@ -220,7 +220,7 @@ class OverdampedStepper:
         r"""(K_end, K_mid, C, free): the stiffness taken at the end of the step and at its midpoint.
 
         The linearised step is :math:`(C + \Delta t K_{end} + \tfrac12\Delta t K_{mid})\,
-        y_{n+1} = (C - \tfrac12\Delta t K_{mid})\,y_n + \xi` (Eq. (D11));
+        y_{n+1} = (C - \tfrac12\Delta t K_{mid})\,y_n + \xi` (Eq. (D12));
         implicit Euler has :math:`K_{mid} = 0`. From the residual's
         derivatives at :math:`w = w_n`: :math:`K_{mid} = 2\,\partial F/\partial w_n`,
         :math:`K_{end} = \partial F/\partial w - \tfrac12 K_{mid}`.

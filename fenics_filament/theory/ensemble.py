@@ -70,7 +70,8 @@ def gradient_variance(params: PotentialParameters, points) -> np.ndarray:
     """Exact [(∂_x V)²], [(∂_y V)²] at ``points`` (N, 2), shape (N, 2).
 
     On the sine box edge y = 0, [(∂_y V)²] = Σ k_y² [V_k²] sin²(k_x x) (cos² = 1);
-    in the bulk cos²(k_y y) averages to 1/2: the factor 1/2 of SPEC.md.
+    in the bulk cos²(k_y y) averages to 1/2: the box-edge versus bulk factor 1/2
+    of docs/conventions.md.
     """
     points = np.atleast_2d(np.asarray(points, dtype=float))
     if params.boundary == "periodic":

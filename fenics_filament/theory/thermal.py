@@ -1,6 +1,6 @@
 """Thermal reference: equipartition for the continuum filament and for a discrete FE chain.
 
-Continuum (SPEC "Analytic results"): each pinned sine mode has
+Continuum (docs/conventions.md; paper Eq. u-n-thermal): each pinned sine mode has
 ``<u_n^2> = 2T / (L0 (kappa z_n^4 + tau z_n^2))`` (first term of Eq. u-n-thermal)
 and ``Delta L_T = sum_n T / (2 (kappa z_n^2 + tau))``, summed in closed form by
 ``sum_{n>=1} 1/(n^2 + a^2) = (pi a coth(pi a) - 1)/(2 a^2)``.
@@ -129,7 +129,7 @@ def implicit_euler_mean_quadratic(K, C, G, kT, dt):
 
 
 def split_midpoint_lyapunov_covariance(K_end, K_mid, C, kT, dt):
-    r"""Stationary covariance of the linearised split midpoint step (docs/dynamics.md Eq. (D11)).
+    r"""Stationary covariance of the linearised split midpoint step (docs/dynamics.md Eq. (D12)).
 
     ``(C + dt K_end + dt/2 K_mid) y' = (C - dt/2 K_mid) y + xi``,
     ``<xi xi^T> = 2 T dt C``: the stiffness ``K_end`` (stiff section forces) is

@@ -1,0 +1,201 @@
+r"""What a run says on the console: the result block, built from the summary alone.
+
+:func:`result_block` is pure (a summary dict in, text out) so that it is
+tested without running anything; the CLI prints it on stdout (rank 0) at the
+end of every complete run. It names every number by its key in
+``summary.json``, so that the console and the file never disagree on what
+an error bar is:
+
+- Brownian: ⟨ΔL⟩ = ``excess_length.mean`` ± ``excess_length.stderr`` (the
+  one "SE" of the run; it is ``stderr_ensemble`` when there is more than one
+  ensemble sample, else ``stderr_thermal``); the deviation from the
+  reference ``theory.chain_scheme`` (older summaries:
+  ``theory.chain_implicit_euler``) is ``theory.deviation_in_stderr``, in
+  units of ``excess_length.stderr_thermal``, as the summary computes it;
+- athermal: ``ensemble.mean`` ± ``ensemble.standard_error`` and
+  ``ensemble.deviation_from_theory_in_se`` against
+  ``theory.mean_excess_length``;
+- static: ΔL of each filament (no error bar: one deterministic solve).
+
+**Plateau rule** (:func:`steps_for_plateau`). ``excess_length.filaments_without_plateau``
+counts filaments whose block-averaging error had not plateaued (their
+``stderr`` is too small). Measured on AR(1) series
+(:mod:`fenics_filament.analysis.statistics`), the plateau test flags 10 % of
+the series at a correlation time τ = n/256 samples and 88 % at n/64; so we
+ask for ``n ≥ 256·τ_int`` averaged steps, with τ_int the largest
+``tau_int_samples`` among the flagged filaments, and at least twice the
+current length (a τ_int estimated before the plateau is itself too small,
+and a flag at small τ is a 1.5 % false alarm that a doubled run clears).
+"""
+
+import math
+
+#: Averaged steps per integrated autocorrelation time for a reliable plateau (see module doc).
+PLATEAU_FACTOR = 256
+
+NOTHING_TO_COMPUTE = (
+    "nothing to compute: no load, no potential, no [time] section — the straight "
+    "filament is the solution"
+)
+
+
+def nothing_to_compute(scene) -> bool:
+    """A static scene without any load or potential: the straight filament is the answer."""
+    if not scene.is_static or scene.potential is not None:
+        return False
+    loads = [getattr(scene.filament, "line_load", (0.0, 0.0))]
+    for end in (scene.supports.left, scene.supports.right):
+        loads += [end.force, (end.moment,)]
+    return all(float(x) == 0.0 for load in loads for x in load)
+
+
+def _num(x, unit: str = "") -> str:
+    if isinstance(x, str):  # non-finite floats are stored as strings ("nan")
+        return x
+    if x is None:
+        return "n/a"
+    if not math.isfinite(x):
+        return str(x)
+    return f"{x:.4g} {unit}".rstrip()
+
+
+def _dev(x) -> str:
+    if isinstance(x, str) or x is None or not math.isfinite(x):
+        return "n/a"
+    return f"{x:+.2f}"
+
+
+def steps_for_plateau(filaments: list[dict], averaged_steps: int) -> int | None:
+    """Averaged steps after which the flagged filaments should plateau (rule in module doc)."""
+    taus = [
+        f.get("tau_int_samples")
+        for f in filaments
+        if not f.get("plateau", False) and isinstance(f.get("tau_int_samples"), int | float)
+    ]
+    taus = [t for t in taus if math.isfinite(t)]
+    if not taus:
+        return None
+    return int(max(2 * averaged_steps, math.ceil(PLATEAU_FACTOR * max(taus))))
+
+
+#: The reference theory.deviation_in_stderr is computed against (the first present).
+_REFERENCE_KEYS = {"chain_scheme", "chain_implicit_euler"}
+
+
+def _brownian(summary: dict) -> list[str]:
+    el = summary["excess_length"]
+    which = "stderr_ensemble" if el.get("ensemble_samples", 0) > 1 else "stderr_thermal"
+    lines = [
+        f"  ⟨ΔL⟩ = {_num(el['mean'], 'µm')} ± {_num(el['stderr'], 'µm')}  "
+        f"(± is excess_length.stderr = {which}, over {el.get('ensemble_samples')} "
+        f"ensemble samples; {el.get('filaments')} filaments, "
+        f"{el.get('averaged_steps')} averaged steps each)",
+        f"  excess_length.stderr_thermal = {_num(el.get('stderr_thermal'), 'µm')}, "
+        f"excess_length.stderr_ensemble = {_num(el.get('stderr_ensemble'), 'µm')}",
+    ]
+    theory = summary.get("theory")
+    if theory is None:
+        lines.append("  theory: none for this scene (a potential, or T = 0)")
+    elif _REFERENCE_KEYS & theory.keys():
+        key = next(k for k in ("chain_scheme", "chain_implicit_euler") if k in theory)
+        scheme = f" ({theory['scheme']} scheme)" if "scheme" in theory else ""
+        lines.append(
+            f"  theory.{key} = {_num(theory[key], 'µm')}{scheme}: deviation "
+            f"{_dev(theory.get('deviation_in_stderr'))} (theory.deviation_in_stderr, in "
+            "units of excess_length.stderr_thermal)"
+        )
+        others = [
+            f"theory.{k} = {_num(theory[k], 'µm')}"
+            for k in ("chain_implicit_euler", "chain_gibbs", "continuum", "static")
+            if k in theory and k != key
+        ]
+        if others:
+            lines.append("  " + ", ".join(others))
+        if "mean_with_unresolved_modes" in el:
+            lines.append(
+                "  excess_length.mean_with_unresolved_modes = "
+                f"{_num(el['mean_with_unresolved_modes'], 'µm')} (+ the modes the mesh does "
+                "not carry, theory.unresolved_modes; compare with theory.continuum)"
+            )
+    else:
+        lines.append(f"  theory: {theory.get('note') or theory.get('error') or 'none'}")
+    bad = el.get("filaments_without_plateau", 0)
+    if bad:
+        steps = steps_for_plateau(summary.get("filaments", []), el.get("averaged_steps", 0))
+        more = (
+            f"; run at least ~{steps} averaged steps (time.steps − time.burn_in, now "
+            f"{el.get('averaged_steps')}; rough: {PLATEAU_FACTOR}·τ_int) to fix it"
+            if steps
+            else ""
+        )
+        same = " (= excess_length.stderr)" if which == "stderr_thermal" else ""
+        lines.append(
+            f"  WARNING excess_length.filaments_without_plateau = {bad} of "
+            f"{el.get('filaments')}: their block-averaging error had not plateaued, so "
+            f"excess_length.stderr_thermal{same} and theory.deviation_in_stderr are "
+            f"unreliable (the error bar too small){more}"
+        )
+    return lines
+
+
+def _athermal(summary: dict) -> list[str]:
+    e = summary["ensemble"]
+    lines = [
+        f"  ⟨ΔL⟩ = {_num(e['mean'], 'µm')} ± {_num(e['standard_error'], 'µm')}  "
+        f"(± is ensemble.standard_error: spread of the per-system means over "
+        f"{e.get('systems')} systems; geometric ΔL, {e.get('count')} filaments)",
+    ]
+    theory = summary.get("theory", {})
+    if "mean_excess_length" in theory:
+        lines.append(
+            f"  theory.mean_excess_length = {_num(theory['mean_excess_length'], 'µm')}: "
+            f"deviation {_dev(e.get('deviation_from_theory_in_se'))} "
+            "(ensemble.deviation_from_theory_in_se, in units of ensemble.standard_error)"
+        )
+    elif theory.get("note"):
+        lines.append(f"  theory: {theory['note']}")
+    if e.get("systems", 0) < 2:
+        lines.append("  WARNING one system: no ensemble error bar (ensemble.systems >= 2)")
+    return lines
+
+
+def _static(summary: dict) -> list[str]:
+    lines = []
+    for i, f in enumerate(summary.get("filaments", [])):
+        lines.append(
+            f"  filament {i}: ΔL = {_num(f['excess_length'], 'µm')} (excess_length, end "
+            f"displacement), geometric {_num(f['excess_length_geometric'], 'µm')}; "
+            f"right end u = [{_num(f['right_end_displacement'][0])}, "
+            f"{_num(f['right_end_displacement'][1])}] µm"
+        )
+    lines.append("  no error bar: one deterministic static solve")
+    return lines
+
+
+def result_block(summary: dict, out) -> str:
+    """The console's account of a complete run, from its summary (pure)."""
+    mode = summary.get("mode", "?")
+    head = f"result: {mode}"
+    if "slice" in summary:
+        a, b = summary["slice"]
+        head += f", systems {a}–{b - 1} only (a slice: merge the slices with fenics-filament merge)"
+    lines = [head]
+    if mode == "brownian":
+        lines += _brownian(summary)
+    elif mode == "athermal":
+        lines += _athermal(summary)
+    elif mode == "static":
+        lines += _static(summary)
+    for note in (summary.get("notes") or {}).values():
+        lines.append(f"  note: {note}")
+    wall = summary.get("wall_time")
+    if isinstance(wall, int | float):
+        ranks = summary.get("ranks", 1)
+        lines.append(f"  wall time {wall:.1f} s on {ranks} rank{'s' if ranks != 1 else ''}")
+    files = {"brownian": ["systems/", "timeseries/ (ΔL series, HDF5)"], "athermal": ["systems/"]}
+    if "merged_from" in summary:
+        files = {}  # the per-system files stay in the slices
+        lines.append(f"  merged from {', '.join(summary['merged_from'])}")
+    extra = "".join(f", {out}/{name}" for name in files.get(mode, []))
+    lines.append(f"  files: {out}/summary.json{extra}")
+    return "\n".join(lines)
