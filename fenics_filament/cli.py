@@ -22,6 +22,9 @@ import signal
 import sys
 
 from fenics_filament.errors import RunIncomplete, SceneError
+from fenics_filament.estimate import available_memory, estimate, memory_problem
+from fenics_filament.io.console import NOTHING_TO_COMPUTE, result_block
+from fenics_filament.io.scene import load_scene, main_scene, scene_json
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -166,8 +169,8 @@ def main(argv=None) -> int:
 
 
 def _load(args):
-    # Validation first: no dolfinx import (and no JIT) before the scene is known good.
-    from fenics_filament.io.scene import load_scene, main_scene
+    # Validation first: no dolfinx import (and no JIT) before the scene is known good;
+    # only the functions that run a scene import the dolfinx layers, when they run.
 
     try:
         return load_scene(args.scene) if args.scene else main_scene()
@@ -176,9 +179,6 @@ def _load(args):
 
 
 def _check(args) -> int:
-    from fenics_filament.estimate import available_memory, estimate
-    from fenics_filament.io.console import NOTHING_TO_COMPUTE
-    from fenics_filament.io.scene import scene_json
 
     scene = _load(args)
     print(scene_json(scene))
@@ -192,8 +192,6 @@ def _check(args) -> int:
 def _memory_guard(scene, comm) -> None:
     """Refuse (every rank alike) a scene whose estimate exceeds this node's free memory."""
     from mpi4py import MPI
-
-    from fenics_filament.estimate import available_memory, estimate, memory_problem
 
     try:
         node = comm.Split_type(MPI.COMM_TYPE_SHARED)
@@ -218,7 +216,6 @@ def _run(args) -> int:
 
     from fenics_filament.ensemble.runner import parse_systems, run_scene
     from fenics_filament.ensemble.tasks import task_for
-    from fenics_filament.io.console import result_block
 
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     task = task_for(scene, args.out)
@@ -259,7 +256,6 @@ def _merge(args) -> int:
     import dolfinx_solver  # noqa: F401  (must precede dolfinx)
 
     from fenics_filament.ensemble.merge import merge
-    from fenics_filament.io.console import result_block
 
     summary = merge(args.dirs, args.out, overwrite=args.overwrite, scene_file=args.scene)
     print(result_block(summary, args.out), flush=True)

@@ -37,16 +37,14 @@ so, per rank:
   after 3 min —, 80 002 nodes); the
   gridded evaluations hold the sampled grid (:data:`BYTES_PER_GRID_POINT`
   per point of ``potential.grid_intervals()``, over the period);
-- **the thermal reference** (``analysis.references.thermal_reference``, also
-  called by ``unresolved_modes`` with a potential: every Brownian scene at
-  T > 0 whose supports fix the rigid motions), run after the last step on
-  rank 0: dense matrices of the linearised chain of one filament, n =
-  3·(elements + 1) unknowns, :data:`REFERENCE_BYTES_PER_ENTRY` × n² (measured
-  52 B per entry at 1 000 elements, 675 MB in 136 s; ≥ 2.0 GB at 2 000 and
-  ≥ 8.1 GB at 4 000 elements, both still growing when stopped). It is what
-  makes a Brownian scene of a few thousand elements need gigabytes, and it
-  costs O(n³) time, :data:`REFERENCE_SECONDS_PER_N3` (≈ 2 h at 4 000
-  elements; twice without a potential, where the summary computes it twice).
+- **the thermal reference** (``analysis.references.thermal_reference``, run
+  once after the last step on rank 0 for every Brownian scene at T > 0 whose
+  supports fix the rigid motions): sparse, banded solves for the linearised
+  chain of one filament, n = 3·(elements + 1) unknowns, in blocks of 512
+  columns: :data:`REFERENCE_BYTES_PER_DOF` per unknown (measured 19 kB at
+  4 000 elements: 230 MB over the start-up) and
+  :data:`REFERENCE_SECONDS_PER_N2` × n² of time (0.17 s at 400 elements,
+  14 s at 4 000); skipped beyond ``theory.thermal.MAX_CHAIN_DOFS`` unknowns.
 
 The memory estimate is conservative by design (the guard refuses only when
 it exceeds what is free; it does not reserve anything). **The time estimate
@@ -65,6 +63,10 @@ cached).
 import math
 from dataclasses import dataclass
 from pathlib import Path
+
+from fenics_filament.io.console import nothing_to_compute
+from fenics_filament.io.scene import fixes_rigid_motion
+from fenics_filament.theory.thermal import MAX_CHAIN_DOFS
 
 MB = 1024**2
 
@@ -87,8 +89,8 @@ SECONDS_PER_NODE_MODE_STEP = 1.75e-7
 #: Gridded potential evaluations: bytes per point of the sampled grid.
 BYTES_PER_GRID_POINT = 200
 
-#: Thermal reference: bytes per entry of the dense n × n matrices, n = 3 (elements + 1).
-REFERENCE_BYTES_PER_ENTRY = 64
+#: Thermal reference: bytes per unknown of one filament, n = 3 (elements + 1) (blocked solves).
+REFERENCE_BYTES_PER_DOF = 20e3
 
 #: Time of one time step per element [s] (rough; ≈ 2 ms per filament-step at 400 elements).
 SECONDS_PER_ELEMENT_STEP = 6e-6
@@ -96,8 +98,8 @@ SECONDS_PER_ELEMENT_STEP = 6e-6
 #: Time of one static solve per element [s] (rough; measured 18 µs at 2 × 200 000 elements).
 SECONDS_PER_ELEMENT_SOLVE = 2e-5
 
-#: Time of the thermal reference per n³ [s] (dense eigenproblem, n = 3 (elements + 1)).
-REFERENCE_SECONDS_PER_N3 = 5e-9
+#: Time of the thermal reference per n² [s] (banded solves for n unit vectors).
+REFERENCE_SECONDS_PER_N2 = 1.0e-7
 
 #: Start-up time [s] (imports; form compilation when not cached is more).
 STARTUP_SECONDS = 5.0
@@ -144,9 +146,7 @@ def _seconds(s: float) -> str:
 
 
 def _needs_reference(scene) -> bool:
-    """Whether the summary will compute the dense thermal reference (see module doc)."""
-    from fenics_filament.io.scene import fixes_rigid_motion
-
+    """Whether the summary will compute the thermal reference (see module doc)."""
     return (
         scene.time is not None
         and scene.environment.temperature != 0
@@ -171,8 +171,6 @@ def _potential_bytes(scene) -> float:
 
 def estimate(scene, ranks: int = 1) -> Estimate:
     """The rough cost of ``scene`` on ``ranks`` ranks (pure; model in the module doc)."""
-    from fenics_filament.io.console import nothing_to_compute
-
     f = scene.filament
     elements = f.elements * f.count
     if scene.time is not None:
@@ -198,12 +196,10 @@ def estimate(scene, ranks: int = 1) -> Estimate:
         seconds = per_step * steps * busiest
     else:
         seconds = SECONDS_PER_ELEMENT_SOLVE * elements * busiest
-    if _needs_reference(scene):
-        n = 3.0 * (f.elements + 1)
-        parts["thermal reference"] = REFERENCE_BYTES_PER_ENTRY * n * n
-        # Without a potential the summary computes it twice (the reference and
-        # unresolved_modes), with one once (unresolved_modes).
-        seconds += (2 if scene.potential is None else 1) * REFERENCE_SECONDS_PER_N3 * n**3
+    n = 3.0 * (f.elements + 1)
+    if _needs_reference(scene) and n <= MAX_CHAIN_DOFS:
+        parts["thermal reference"] = REFERENCE_BYTES_PER_DOF * n
+        seconds += REFERENCE_SECONDS_PER_N2 * n**2
     # The reference runs after the stepping (the system stays allocated): the parts add up.
     return Estimate(
         mode=mode,

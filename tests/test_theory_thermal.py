@@ -133,3 +133,34 @@ def test_fe_chain_converges_to_continuum():
     assert errs[-1] < 0.03
     ratios = np.array(errs[1:]) / np.array(errs[:-1])
     assert np.allclose(ratios, 0.5, atol=0.03)
+
+
+def test_sparse_means_equal_the_dense_ones():
+    """Banded-Cholesky traces (large chains) against the dense eigen-decomposition."""
+    from scipy import sparse
+
+    from fenics_filament.theory import thermal
+
+    rng = np.random.default_rng(4)
+    n = 60
+    # A banded SPD stiffness (a chain with next-nearest couplings), a block-diagonal drag
+    # and a banded observable, in a scrambled numbering (the RCM reordering must undo it).
+    main = 4.0 + rng.random(n)
+    K = sparse.diags([main, -np.ones(n - 1), -0.3 * np.ones(n - 2)], [0, 1, 2])
+    K = (K + K.T) / 2 + sparse.identity(n) * 2.0
+    blocks = [np.array([[2.0, 0.3], [0.3, 1.0]]) * (1 + rng.random()) for _ in range(n // 2)]
+    C = sparse.block_diag(blocks)
+    G = sparse.diags([rng.random(n), 0.1 * np.ones(n - 1)], [0, 1])
+    G = (G + G.T) / 2
+    p = rng.permutation(n)
+    K, C, G = (M.tocsr()[p][:, p] for M in (K, C, G))
+    kT, dt = 4e-3, 0.3
+    Kd, Cd, Gd = K.toarray(), C.toarray(), G.toarray()
+    assert thermal.chain_gibbs_mean_quadratic_sparse(K, G, kT) == pytest.approx(
+        thermal.chain_gibbs_mean_quadratic(Kd, Gd, kT), rel=1e-10
+    )
+    assert thermal.implicit_euler_mean_quadratic_sparse(K, C, G, kT, dt) == pytest.approx(
+        thermal.implicit_euler_mean_quadratic(Kd, Cd, Gd, kT, dt), rel=1e-10
+    )
+    with pytest.raises(np.linalg.LinAlgError):
+        thermal.trace_inverse_product(K - 10 * sparse.identity(n), G)

@@ -55,8 +55,10 @@ def thermal_reference(scene) -> dict | None:
     when the supports leave a rigid-body motion free (free–free,
     pinned–free, roller–free, …) or the stiffness K about the static state
     is not positive definite (e.g. a roller compressed beyond buckling).
-    Costs one dense generalised eigenproblem of the system's size (about a
-    second at 400 elements).
+    Sparse and banded throughout (``theory.thermal.*_sparse``): O(n b) memory
+    and O(n² b) time for n dofs of one filament and half-bandwidth b (0.2 s at
+    400 elements, 14 s at 4000); beyond ``theory.thermal.MAX_CHAIN_DOFS`` dofs
+    the reference is skipped with a note.
     """
     if scene.potential is not None or scene.environment.temperature == 0 or scene.is_static:
         return None
@@ -75,19 +77,23 @@ def thermal_reference(scene) -> dict | None:
     stepper = OverdampedStepper(
         system, scene.environment, scene.drag, dt, scene.solver, scheme=scheme, name="reference"
     )
-    K, C, free = stepper.linearisation()
-    try:
-        np.linalg.cholesky(K)
-    except np.linalg.LinAlgError:
-        lowest = float(np.linalg.eigvalsh(K)[0])
+    if stepper.size > thermal.MAX_CHAIN_DOFS:
         return {
-            "note": "no reference: the stiffness linearised about the static state is not "
-            f"positive definite (lowest eigenvalue {lowest:.3g}; compressed beyond buckling?)",
+            "note": f"no reference: {stepper.size} dofs per filament exceed "
+            f"{thermal.MAX_CHAIN_DOFS} (the chain's O(n^2) trace would dominate the run)",
             "static": static,
         }
-    G = excess_length_hessian(system, free)
-    gibbs = static + thermal.chain_gibbs_mean_quadratic(K, G, stepper.kT)
-    euler = static + thermal.implicit_euler_mean_quadratic(K, C, G, stepper.kT, dt)
+    K, C, free = stepper.linearisation(sparse=True)
+    G = excess_length_hessian(system, free, sparse=True)
+    try:
+        gibbs = static + thermal.chain_gibbs_mean_quadratic_sparse(K, G, stepper.kT)
+    except np.linalg.LinAlgError:
+        return {
+            "note": "no reference: the stiffness linearised about the static state is not "
+            "positive definite (compressed beyond buckling?)",
+            "static": static,
+        }
+    euler = static + thermal.implicit_euler_mean_quadratic_sparse(K, C, G, stepper.kT, dt)
     out = {
         "scheme": scheme,
         "static": static,
@@ -159,7 +165,7 @@ def athermal_reference(scene: Scene) -> dict:
     return out
 
 
-def unresolved_modes(scene: Scene) -> dict | None:
+def unresolved_modes(scene: Scene, reference: dict | None = None) -> dict | None:
     r"""The equilibrium ⟨ΔL⟩ of the modes the mesh does not carry, and when it may be added.
 
     The chain's Gibbs ⟨ΔL⟩ falls short of the continuum because a mesh of N
@@ -172,11 +178,14 @@ def unresolved_modes(scene: Scene) -> dict | None:
     unresolved mode, κ z_{N+1}⁴ (z_n = nπ/L0): ``validity`` = k / (κ z_{N+1}⁴),
     with k the largest |∂²V/∂y²| of realisation 0 at the filaments' nodes
     (must be ≪ 1). None when no continuum reference exists (T = 0, no
-    pinned–roller under tension).
+    pinned–roller under tension). ``reference``: the :func:`thermal_reference`
+    of ``scene`` without its potential, if already computed.
     """
     if scene.is_static or scene.environment.temperature == 0:
         return None
-    ref = thermal_reference(dataclasses.replace(scene, potential=None))
+    ref = reference
+    if ref is None:
+        ref = thermal_reference(dataclasses.replace(scene, potential=None))
     if ref is None or "continuum" not in ref or "chain_gibbs" not in ref:
         return None
     f = scene.filament

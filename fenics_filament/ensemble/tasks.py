@@ -317,7 +317,9 @@ class BrownianTask:
         if reference is not None:
             summary["theory"] = reference
         try:
-            unresolved = unresolved_modes(self.scene)
+            unresolved = unresolved_modes(
+                self.scene, reference if self.scene.potential is None else None
+            )
         except Exception as exc:  # noqa: BLE001
             unresolved = {"error": f"unresolved_modes failed: {exc!r}"}
         if unresolved is not None and "correction" in unresolved:

@@ -29,13 +29,26 @@ def dense(a) -> np.ndarray:
     return fem.assemble_matrix(fem.form(a)).to_dense()
 
 
-def excess_length_hessian(system, free) -> np.ndarray:
-    """G of Eq. (D9) on the free dofs (one filament or several: the sum over all)."""
+def sparse_matrix(a):
+    """The same as a :class:`scipy.sparse.csr_matrix` (for chains too large for ``dense``)."""
+    return fem.assemble_matrix(fem.form(a)).to_scipy().tocsr()
+
+
+def assembled(a, sparse: bool):
+    """``sparse_matrix(a)`` or ``dense(a)``."""
+    return sparse_matrix(a) if sparse else dense(a)
+
+
+def excess_length_hessian(system, free, sparse: bool = False):
+    """G of Eq. (D9) on the free dofs (one filament or several: the sum over all).
+
+    ``sparse``: a :class:`scipy.sparse.csr_matrix` instead of a dense array.
+    """
     w = system.w
     uy_s = reference_tangent_derivative(w[1], system.t0)
     quadratic = (uy_s * w[2] - 0.5 * w[2] ** 2) * system.dx_reduced
-    G = dense(ufl.derivative(ufl.derivative(quadratic, w), w))
-    return G[np.ix_(free, free)]
+    G = assembled(ufl.derivative(ufl.derivative(quadratic, w), w), sparse)
+    return G[free][:, free] if sparse else G[np.ix_(free, free)]
 
 
 def sine_mode_functionals(system, free, modes) -> np.ndarray:

@@ -24,7 +24,7 @@ import ufl
 from dolfinx import fem
 
 from fenics_filament.fe.coupling import PotentialCoupling
-from fenics_filament.fe.linearisation import dense
+from fenics_filament.fe.linearisation import assembled
 from fenics_filament.fe.newton import NewtonFailure, solve_checked
 from fenics_filament.fe.problem import free_dofs, overdamped_problem
 from fenics_filament.fe.system import FilamentSystem
@@ -203,20 +203,21 @@ class OverdampedStepper:
 
     # -- linearisation (for tests and docs) ----------------------------------
 
-    def linearisation(self):
+    def linearisation(self, sparse: bool = False):
         r"""Dense (K, C) of the chain linearised about the current state, Eq. (D7).
 
         ``K`` the Jacobian of elastic − external virtual work (with respect to
         the state, counting both its end-of-step and its midpoint
         dependence), ``C = Δt ∂F_drag/∂w`` the lumped drag matrix, both
         restricted to the free dofs; returns ``(K, C, free)`` with ``free``
-        the free dof indices of ``system.w``.
+        the free dof indices of ``system.w``. ``sparse``: scipy CSR matrices
+        instead of dense arrays (large chains).
         """
-        K_end, K_mid, C, free = self.linearisation_split()
+        K_end, K_mid, C, free = self.linearisation_split(sparse)
         K = K_end + K_mid
         return 0.5 * (K + K.T), C, free
 
-    def linearisation_split(self):
+    def linearisation_split(self, sparse: bool = False):
         r"""(K_end, K_mid, C, free): the stiffness taken at the end of the step and at its midpoint.
 
         The linearised step is :math:`(C + \Delta t K_{end} + \tfrac12\Delta t K_{mid})\,
@@ -229,13 +230,16 @@ class OverdampedStepper:
         self.w_n.x.array[:] = w.x.array
         elastic = self._forms.elastic_form
         trial = ufl.TrialFunction(self.system.W)
-        d_w = dense(ufl.derivative(elastic, w, trial))
+        d_w = assembled(ufl.derivative(elastic, w, trial), sparse)
         if self.scheme == "midpoint":
-            K_mid = 2.0 * dense(ufl.derivative(elastic, self.w_n, trial))
+            K_mid = 2.0 * assembled(ufl.derivative(elastic, self.w_n, trial), sparse)
         else:
-            K_mid = np.zeros_like(d_w)
+            K_mid = 0.0 * d_w
         K_end = d_w - 0.5 * K_mid
-        C = dense(ufl.derivative(self._forms.drag_form, w)) * float(self.dt.value)
+        C = assembled(ufl.derivative(self._forms.drag_form, w), sparse) * float(self.dt.value)
         free = free_dofs(self.system)
-        cut = np.ix_(free, free)
-        return K_end[cut], K_mid[cut], C[cut], free
+
+        def cut(M):
+            return M[free][:, free] if sparse else M[np.ix_(free, free)]
+
+        return cut(K_end), cut(K_mid), cut(C), free

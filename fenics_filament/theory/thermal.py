@@ -17,7 +17,8 @@ is ``T / (lambda (1 + lambda dt / 2))`` per mode.
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg
+from scipy import linalg, sparse
+from scipy.sparse import csgraph
 
 from .sums import mode_wavenumber
 
@@ -32,6 +33,9 @@ __all__ = [
     "implicit_euler_lyapunov_covariance",
     "implicit_euler_mean_quadratic",
     "split_midpoint_lyapunov_covariance",
+    "trace_inverse_product",
+    "chain_gibbs_mean_quadratic_sparse",
+    "implicit_euler_mean_quadratic_sparse",
 ]
 
 
@@ -145,3 +149,80 @@ def split_midpoint_lyapunov_covariance(K_end, K_mid, C, kT, dt):
     Q = 2 * kT * dt * B @ C @ B.T
     S = linalg.solve_discrete_lyapunov(A, 0.5 * (Q + Q.T))
     return 0.5 * (S + S.T)
+
+
+# ---------------------------------------------------------------- sparse chains
+#
+# The same means for chains too large for dense matrices: K, C and G are sparse
+# and banded (one filament, nodal drag), so both means reduce to tr(A⁻¹ G) with a
+# banded SPD A, by a banded Cholesky factor (reverse Cuthill–McKee ordering) and
+# solves for blocks of G's columns: O(n b) memory, O(n² b) time.
+
+
+#: Largest chain (unknowns of one filament) for which the run layer computes the sparse
+#: references: their O(n² b) time is 0.17 s at 1 203 unknowns, 14 s at 12 003.
+MAX_CHAIN_DOFS = 15_000
+
+
+def _banded_cholesky(A):
+    """Upper banded Cholesky factor of the sparse SPD ``A`` in RCM order: (factor, order).
+
+    Raises :class:`numpy.linalg.LinAlgError` when ``A`` is not positive definite.
+    """
+    A = sparse.csr_matrix(A)
+    order = csgraph.reverse_cuthill_mckee(A, symmetric_mode=True)
+    Ap = A[order][:, order].tocoo()
+    upper = Ap.row <= Ap.col
+    rows, cols, vals = Ap.row[upper], Ap.col[upper], Ap.data[upper]
+    band = int(np.max(cols - rows)) if cols.size else 0
+    ab = np.zeros((band + 1, A.shape[0]))
+    ab[band + rows - cols, cols] = vals
+    return linalg.cholesky_banded(ab, lower=False), order
+
+
+def trace_inverse_product(A, G, block: int = 512) -> float:
+    """``tr(A⁻¹ G)`` for a sparse SPD ``A`` and a sparse ``G`` of the same size."""
+    factor, order = _banded_cholesky(A)
+    Gp = sparse.csc_matrix(G)[order][:, order]
+    n = A.shape[0]
+    total = 0.0
+    for j0 in range(0, n, block):
+        j1 = min(n, j0 + block)
+        X = linalg.cho_solve_banded((factor, False), Gp[:, j0:j1].toarray())
+        total += float(np.trace(X[j0:j1, :]))
+    return total
+
+
+def chain_gibbs_mean_quadratic_sparse(K, G, kT) -> float:
+    """:func:`chain_gibbs_mean_quadratic` for sparse ``K``, ``G``: ``(1/2) T tr(G K^-1)``."""
+    return 0.5 * kT * trace_inverse_product(K, G)
+
+
+def implicit_euler_mean_quadratic_sparse(K, C, G, kT, dt, block: int = 512) -> float:
+    """:func:`implicit_euler_mean_quadratic` for sparse (banded) ``K``, ``C``, ``G``.
+
+    In the C-orthonormal modes the implicit-Euler covariance is
+    ``Phi diag(T/(lambda(1 + lambda dt/2))) Phi^T = T (K + (dt/2) K C^-1 K)^-1
+    = T (C + (dt/2) K)^-1 C K^-1``; the last form needs no ``C^-1`` (whose
+    rotational entries, 1/ζ_r, would make the first one ill-conditioned), only
+    two banded Cholesky factors: ``tr(G S) = T Σ_j [G M^-1 C K^-1]_jj`` with
+    ``M = C + (dt/2) K``, by solves for blocks of unit vectors.
+    """
+    K = sparse.csr_matrix(K)
+    C = sparse.csr_matrix(C)
+    M = C + 0.5 * dt * K
+    fk, ok = _banded_cholesky(K)
+    fm, om = _banded_cholesky(0.5 * (M + M.T))
+    n = K.shape[0]
+    inverse_k, inverse_m = np.argsort(ok), np.argsort(om)
+    G = sparse.csr_matrix(G)
+    total = 0.0
+    for j0 in range(0, n, block):
+        j1 = min(n, j0 + block)
+        E = np.zeros((n, j1 - j0))
+        E[np.arange(j0, j1), np.arange(j1 - j0)] = 1.0
+        Y = linalg.cho_solve_banded((fk, False), E[ok])[inverse_k]  # K^-1 E
+        Z = C @ Y
+        U = linalg.cho_solve_banded((fm, False), Z[om])[inverse_m]  # M^-1 C K^-1 E
+        total += float(np.sum((G[j0:j1] @ U)[np.arange(j1 - j0), np.arange(j1 - j0)]))
+    return 0.5 * kT * total
