@@ -121,3 +121,38 @@ def split_midpoint_jacobian_mip(
     material += EI * lin(curvature_m) * d_curvature
     geometric = section_forces[0] * lin(d_axial) + section_forces[1] * lin(d_shear)
     return (material + geometric) * dx
+
+
+def stiffness_noise_work(moment, tilt_force, theta_n, v, eta, t0, dx):
+    r"""Virtual work of the soft-stiffness thermal loads of ``implicit_euler_gibbs``, Eq. (D14).
+
+    Implicit Euler whose thermal impulses have the covariance
+    :math:`2k_BT\,\Delta t\,(C + \tfrac{\Delta t}{2}K_{soft})` instead of
+    :math:`2k_BT\,\Delta t\,C` samples the linearised chain's Gibbs law at any
+    Δt (docs/dynamics.md). The extra part :math:`k_BT\,\Delta t^2 K_{soft}` is the
+    impulse of a random load of covariance :math:`k_BT\,K_{soft}`,
+    :math:`K_{soft} = \int (EI\,\delta K\,dK + N\,\delta\gamma\,d\gamma)\,ds` (bending
+    and the tension's string stiffness, :math:`\gamma = \mathbf v'\cdot\mathbf t_2(\theta_n)`):
+
+    .. math::
+        \int \big(m\,\eta' + q\,\mathbf v'\cdot\mathbf t_2(\theta_n)\big)\,ds,
+
+    with per-element independent :math:`m \sim N(0, k_BT\,EI/h)` (a thermal
+    bending moment) and :math:`q \sim N(0, k_BT\,N/h)` (a thermal transverse
+    force), DG0 coefficients ``moment`` and ``tilt_force`` refreshed every
+    (sub)step, and ``dx`` the one-point rule.
+    """
+    _, t2 = reissner.director_frame(theta_n)
+    dv_ds = reissner.reference_tangent_derivative(v, t0)
+    d_eta = reissner.reference_tangent_derivative(eta, t0)
+    return (moment * d_eta + tilt_force * ufl.dot(dv_ds, t2)) * dx
+
+
+def soft_stiffness(v, eta, dv, deta, theta_n, t0, EI, tension, dx):
+    r"""The bilinear form :math:`K_{soft}` whose :math:`k_BT` multiple is the covariance of
+    :func:`stiffness_noise_work`'s load (for tests and the linear analysis)."""
+    _, t2 = reissner.director_frame(theta_n)
+    gamma = ufl.dot(reissner.reference_tangent_derivative(v, t0), t2)
+    d_gamma = ufl.dot(reissner.reference_tangent_derivative(dv, t0), t2)
+    bend = EI * reissner.reference_tangent_derivative(eta, t0)
+    return (bend * reissner.reference_tangent_derivative(deta, t0) + tension * gamma * d_gamma) * dx

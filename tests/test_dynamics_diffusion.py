@@ -28,7 +28,7 @@ from fenics_filament.physics.overdamped import OverdampedStepper
 Z = 4.0
 
 
-@pytest.mark.parametrize("scheme", ["implicit_euler", "midpoint"])
+@pytest.mark.parametrize("scheme", ["implicit_euler", "midpoint", "implicit_euler_gibbs"])
 def test_free_rod_diffusion(scheme):
     L, n, dt, steps, seed = 1.0, 10, 1e-3, 3000, 11
     scene = scene_from_mapping(

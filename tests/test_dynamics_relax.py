@@ -43,7 +43,7 @@ def test_zero_temperature_relaxes_to_static_equilibrium():
     assert np.allclose(system.excess_length(), reference.excess_length(), rtol=1e-8)
 
 
-@pytest.mark.parametrize("scheme", ["implicit_euler", "midpoint"])
+@pytest.mark.parametrize("scheme", ["implicit_euler", "midpoint", "implicit_euler_gibbs"])
 def test_failed_step_recovers_by_substeps(scheme):
     """A large moment and Δt = 0.1 s with a 12-iteration cap and the consistent tangent:
     step 0 diverges from the straight state; the bridge-refined substeps converge; the

@@ -149,7 +149,7 @@ def test_sparse_means_equal_the_dense_ones():
     K = sparse.diags([main, -np.ones(n - 1), -0.3 * np.ones(n - 2)], [0, 1, 2])
     K = (K + K.T) / 2 + sparse.identity(n) * 2.0
     blocks = [np.array([[2.0, 0.3], [0.3, 1.0]]) * (1 + rng.random()) for _ in range(n // 2)]
-    C = sparse.block_diag(blocks)
+    C = sparse.csr_matrix(linalg.block_diag(*blocks))
     G = sparse.diags([rng.random(n), 0.1 * np.ones(n - 1)], [0, 1])
     G = (G + G.T) / 2
     p = rng.permutation(n)

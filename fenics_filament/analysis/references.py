@@ -98,12 +98,13 @@ def thermal_reference(scene) -> dict | None:
         "scheme": scheme,
         "static": static,
         # The exact stationary mean of the scheme that ran: what the run must match.
-        "chain_scheme": gibbs if scheme == "midpoint" else euler,
+        "chain_scheme": euler if scheme == "implicit_euler" else gibbs,
         "chain_gibbs": gibbs,
         "chain_implicit_euler": euler,
         "note": "per filament, V0 = 0, linearised about the static state; chain_scheme: the "
-        "exact stationary mean of the time scheme run (midpoint: the chain's Gibbs value, "
-        "docs/dynamics.md Eq. (D13); implicit_euler: its finite-dt mean)",
+        "exact stationary mean of the time scheme run (implicit_euler_gibbs and midpoint: "
+        "the chain's Gibbs value, docs/dynamics.md Eqs. (D13), (D15); implicit_euler: its "
+        "finite-dt mean)",
     }
     tau = scene.end_tension
     if left.type == "pinned" and tau is not None and tau > 0:

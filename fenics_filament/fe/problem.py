@@ -101,7 +101,9 @@ class OverdampedProblem:
     """The Newton problem of one time step and the data it reads.
 
     ``w_n`` the start-of-step state, ``dt`` the (sub)step, ``thermal`` the
-    nodal thermal load (None at T = 0: no term is built), ``drag_form`` and
+    nodal thermal load (None at T = 0: no term is built), ``stiffness_noise``
+    the per-element (moment, transverse force) DG0 loads of
+    ``implicit_euler_gibbs`` (None otherwise), ``drag_form`` and
     ``elastic_form`` (elastic − external virtual work) for the linearisation
     of the chain.
     """
@@ -112,6 +114,8 @@ class OverdampedProblem:
     thermal: fem.Function | None
     drag_form: ufl.Form
     elastic_form: ufl.Form
+    stiffness_noise: tuple[fem.Function, fem.Function] | None = None
+    noise_scale: fem.Constant | None = None
 
 
 def overdamped_problem(
@@ -121,7 +125,7 @@ def overdamped_problem(
     params: Solver,
     thermal: bool,
     coupling: PotentialCoupling | None = None,
-    scheme: str = "midpoint",
+    scheme: str = "implicit_euler_gibbs",
     name: str = "overdamped",
 ) -> OverdampedProblem:
     r"""One time step of the overdamped beam, docs/dynamics.md Eqs. (D1), (D11).
@@ -131,7 +135,10 @@ def overdamped_problem(
         - \delta\Pi_{ext} + \delta\Pi_V - \text{thermal} .
 
     ``scheme = "implicit_euler"``: :math:`\delta\Pi_{int}` and the potential
-    at the end of the step (the paper's scheme); ``"midpoint"``: the split
+    at the end of the step (the paper's scheme); ``"implicit_euler_gibbs"``:
+    the same with the soft-stiffness thermal loads of Eq. (D14)
+    (:func:`fenics_filament.forms.overdamped.stiffness_noise_work`), whose
+    stationary law is the linearised chain's Gibbs law at any Δt; ``"midpoint"``: the split
     midpoint internal work (stiff section forces at the end of the step,
     kinematics and bending at :math:`w_{n+1/2}`, forms/overdamped.py) and the
     potential at :math:`w_{n+1/2}`. The loads are dead, the same in both.
@@ -168,10 +175,22 @@ def overdamped_problem(
     if external is not None:
         elastic = elastic - external
     F = drag + elastic
-    load = None
+    load = stiffness = None
+    # Scales the thermal loads: 1 for the step itself; a continuation that ramps
+    # them from 0 (after a failed Newton solve) reaches the same equation at 1.
+    noise_scale = constant(1.0)
     if thermal:
         load = fem.Function(W, name="thermal_load")
-        F = F - overdamped.thermal_work(load, v, eta, dx)
+        F = F - noise_scale * overdamped.thermal_work(load, v, eta, dx)
+        if scheme == "implicit_euler_gibbs":
+            S = fem.functionspace(msh, ("DG", 0))
+            stiffness = (
+                fem.Function(S, name="thermal_moment"),
+                fem.Function(S, name="thermal_transverse_force"),
+            )
+            F = F - noise_scale * overdamped.stiffness_noise_work(
+                *stiffness, theta_n, v, eta, system.t0, system.dx_reduced
+            )
     if not midpoint:
         beam = beam_tangent(system, params.tangent)
     elif params.tangent == "mip":
@@ -189,7 +208,7 @@ def overdamped_problem(
         F = F + coupling.residual()
         J = J + coupling.jacobian()
     problem = newton_problem(system, F, J, params, name, coupling=coupling)
-    return OverdampedProblem(problem, w_n, dt_c, load, drag, elastic)
+    return OverdampedProblem(problem, w_n, dt_c, load, drag, elastic, stiffness, noise_scale)
 
 
 # -- the Newton problem and its hooks ------------------------------------------

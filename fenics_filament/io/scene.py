@@ -22,9 +22,11 @@ from fenics_filament.potentials.parameters import PotentialParameters
 
 SUPPORT_TYPES = ("clamped", "pinned", "roller", "free")
 TANGENTS = ("mip", "consistent")
-#: Time schemes: the split midpoint (stationary statistics exact at any Δt, the
-#: default) and the paper's implicit Euler (docs/dynamics.md).
-SCHEMES = ("midpoint", "implicit_euler")
+#: Time schemes (docs/dynamics.md): implicit Euler with the soft-stiffness thermal
+#: loads that make its stationary law Gibbs at any Δt (the default), the split
+#: midpoint (exact in law for the linearised chain, but its fast modes ring), and
+#: the paper's implicit Euler.
+SCHEMES = ("implicit_euler_gibbs", "midpoint", "implicit_euler")
 
 #: Which of (u_x, u_y, θ) each support type fixes.
 SUPPORT_CONSTRAINTS = {
@@ -161,7 +163,7 @@ class Time:
     dt: float = 0.01  # s
     steps: int = 50000
     burn_in: int = 0  # steps discarded before averaging
-    scheme: str = "midpoint"  # "midpoint" (exact stationary statistics) or "implicit_euler"
+    scheme: str = "implicit_euler_gibbs"  # or "midpoint", "implicit_euler" (the paper's)
 
 
 @dataclass(frozen=True)
@@ -490,7 +492,7 @@ def default_scene() -> Scene:
 MAIN_SCENE = {
     "filament": {"count": 5, "spacing": 10.0},
     "supports": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},
-    "time": {"dt": 0.01, "steps": 3000, "burn_in": 500},
+    "time": {"dt": 0.01, "steps": 4500, "burn_in": 300},
     "solver": {"rtol": 1e-6},
     "ensemble": {"systems": 1, "seed": 1},
 }

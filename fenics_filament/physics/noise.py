@@ -26,7 +26,7 @@ Brownian path, never new noise.
 import numpy as np
 
 #: spawn_key tags that keep the streams of different kinds apart.
-_STEP, _BRIDGE = 0, 1
+_STEP, _BRIDGE, _STIFFNESS = 0, 1, 2
 
 
 def _generator(seed: int, key: tuple[int, ...]) -> np.random.Generator:
@@ -75,3 +75,13 @@ class ThermalNoise:
     def split(self, dW: np.ndarray, h: float, step: int, path: tuple[int, ...]):
         """The two halves of the increment ``dW`` over a (sub)step ``h`` (Eq. (D8))."""
         return bridge_split(dW, h, self.seed, self.system, step, path)
+
+    def stiffness_normals(self, step: int, path: tuple[int, ...], size: int) -> np.ndarray:
+        """Standard normals of the soft-stiffness loads of (sub)step ``path`` of ``step`` (D14).
+
+        Unlike the Wiener increment these are not refined by a bridge: their
+        covariance does not scale with the step, and every (sub)step of
+        ``implicit_euler_gibbs`` is an exact-in-law step of its own length.
+        """
+        code = int("1" + "".join(str(b) for b in path), 2)
+        return _generator(self.seed, (_STIFFNESS, self.system, step, code)).standard_normal(size)

@@ -28,9 +28,13 @@ from fenics_filament.fe.linearisation import assembled
 from fenics_filament.fe.newton import NewtonFailure, solve_checked
 from fenics_filament.fe.problem import free_dofs, overdamped_problem
 from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.forms import overdamped as forms_overdamped
 from fenics_filament.io.scene import Drag, Environment, Solver, drag_coefficients
 from fenics_filament.physics.noise import ThermalNoise
 from fenics_filament.units import thermal_energy
+
+#: Thermal-load increments of the continuation retry of a failed solve.
+CONTINUATION_STAGES = 4
 
 
 class StepFailure(RuntimeError):
@@ -53,6 +57,7 @@ class StepStatistics:
     solves: int = 0  # converged (sub)step solves
     failed_solves: int = 0  # Newton failures that were refined (substep retries)
     refined_steps: int = 0  # time steps that needed substeps
+    continued_solves: int = 0  # failed solves recovered by ramping the thermal loads
     max_depth: int = 0  # deepest bisection level reached
     max_iterations: int = 0  # most Newton iterations in one solve
 
@@ -79,7 +84,8 @@ class OverdampedStepper:
     seed, system_index: the key of the thermal noise (``ensemble.seed`` and
         the system); :meth:`set_system` changes the system.
     max_depth: how many times a failed step may be bisected.
-    scheme: ``"midpoint"`` (the split midpoint, Eq. (D11)) or ``"implicit_euler"`` (Eq. (D1)).
+    scheme: ``"implicit_euler_gibbs"`` (Eq. (D14)), ``"midpoint"`` (the split midpoint,
+        Eq. (D11)) or ``"implicit_euler"`` (Eq. (D1)).
     """
 
     def __init__(
@@ -93,7 +99,7 @@ class OverdampedStepper:
         seed: int = 0,
         system_index: int = 0,
         max_depth: int = 6,
-        scheme: str = "midpoint",
+        scheme: str = "implicit_euler_gibbs",
         name: str = "overdamped",
     ):
         self.system = system
@@ -113,6 +119,10 @@ class OverdampedStepper:
             built.thermal,
         )
         self._forms = built
+        self.stiffness_noise = built.stiffness_noise
+        self.compressed_elements = 0
+        if self.stiffness_noise is not None:
+            self.set_reference_tension()
 
         # Nodal maps (the system's) and trapezoidal node weights w_i = ∫ φ_i ds (Eq. (D3)).
         self.ux, self.uy, self.th = system.node_dofs.T
@@ -122,6 +132,60 @@ class OverdampedStepper:
         self.size = system.W.dofmap.index_map.size_local * system.W.dofmap.index_map_bs
         self.noise = ThermalNoise(seed, system_index, dt, self.size) if self.kT > 0 else None
         self.statistics = StepStatistics()
+
+    def set_reference_tension(self) -> None:
+        r"""Scales of the soft-stiffness loads (Eq. (D14)) from the current state's tension.
+
+        Per element :math:`\sqrt{k_BT\,EI/h}` (moment) and :math:`\sqrt{k_BT\,N^+/h}`
+        (transverse force), with :math:`N` the axial force :math:`EA\,\Gamma_1` of the
+        current state (a run calls this at its start, the static equilibrium of
+        the end loads). A compressed element (N < 0) has no string stiffness to
+        sample: its transverse force is zero, and :attr:`compressed_elements`
+        counts such elements (the run reports them: the stationary law is then
+        not exact).
+        """
+        system = self.system
+        system.mip_base.x.array[:] = system.w.x.array
+        system.mip_step.x.array[:] = 0.0
+        system.update_section_forces()
+        tension = system.section_forces.x.array.reshape(-1, 2)[:, 0].copy()
+        moment, _ = self.stiffness_noise
+        S = moment.function_space
+        cell = ufl.TestFunction(S)
+        h = fem.assemble_vector(fem.form(cell * ufl.dx(domain=system.mesh))).array
+        EI = system.filament.bending_stiffness
+        self.compressed_elements = int(np.sum(tension < 0))
+        self.reference_tension = fem.Function(S, name="reference_tension")
+        self.reference_tension.x.array[:] = np.maximum(tension, 0.0)
+        self._moment_scale = np.sqrt(self.kT * EI / h)
+        self._transverse_scale = np.sqrt(self.kT * self.reference_tension.x.array / h)
+
+    def noise_stiffness(self, sparse: bool = False):
+        r""":math:`K_{soft}` on the free dofs: the soft-stiffness loads have covariance
+        :math:`k_BT\,K_{soft}` (Eq. (D14); for tests and the linear analysis)."""
+        system = self.system
+        v, eta = system.test_functions()
+        trial = ufl.TrialFunction(system.W)
+        dv, deta = ufl.as_vector((trial[0], trial[1])), trial[2]
+        _, theta_n = system.split(self.w_n)
+        self.w_n.x.array[:] = system.w.x.array
+        form = forms_overdamped.soft_stiffness(
+            v, eta, dv, deta, theta_n, system.t0, system.EI, self.reference_tension,
+            system.dx_reduced,
+        )  # fmt: skip
+        free = free_dofs(system)
+        M = assembled(form, sparse)
+        return M[free][:, free] if sparse else M[np.ix_(free, free)]
+
+    def set_stiffness_noise(self, step: int, path: tuple[int, ...]) -> None:
+        """Draw the per-element soft-stiffness loads of (sub)step ``path`` of ``step``."""
+        if self.stiffness_noise is None:
+            return
+        moment, transverse = self.stiffness_noise
+        n = moment.x.array.size
+        z = self.noise.stiffness_normals(step, path, 2 * n)
+        moment.x.array[:] = self._moment_scale * z[:n]
+        transverse.x.array[:] = self._transverse_scale * z[n:]
 
     @property
     def system_index(self) -> int:
@@ -158,11 +222,12 @@ class OverdampedStepper:
 
     # -- stepping ------------------------------------------------------------
 
-    def _solve(self, dW, h) -> int:
-        """One implicit Euler (sub)step from the current state; the state is advanced."""
+    def _solve(self, dW, h, step, path) -> int:
+        """One (sub)step from the current state; the state is advanced."""
         self.w_n.x.array[:] = self.system.w.x.array
         self.dt.value = h
         self.set_thermal_load(dW, h)
+        self.set_stiffness_noise(step, path)
         iterations = solve_checked(self.problem)
         if not np.all(np.isfinite(self.system.w.x.array)):
             raise NewtonFailure(self.problem.solver.getOptionsPrefix(), 0, iterations, np.inf)
@@ -178,15 +243,52 @@ class OverdampedStepper:
         if stats.failed_solves > before:
             stats.refined_steps += 1
 
+    def _continued(self, start, stages: int) -> int:
+        """Solve the current (sub)step again, its thermal loads ramped in ``stages`` increments.
+
+        The loads are data of the step (drawn already); every stage starts from
+        the last one's solution and the last stage solves the step's own
+        equation, so a success gives the step's solution (Newton's path to it
+        is all that changes).
+        """
+        scale = self._forms.noise_scale
+        w = self.system.w
+        w.x.array[:] = start
+        w.x.scatter_forward()
+        iterations = 0
+        try:
+            for k in range(1, stages + 1):
+                scale.value = k / stages
+                iterations += solve_checked(self.problem)
+                if not np.all(np.isfinite(w.x.array)):
+                    raise NewtonFailure(self.problem.solver.getOptionsPrefix(), 0, 0, np.inf)
+        finally:
+            scale.value = 1.0
+        return iterations
+
     def _advance(self, step, dW, h, path) -> None:
         start = self.system.w.x.array.copy()
         stats = self.statistics
         try:
-            iterations = self._solve(dW, h)
+            iterations = self._solve(dW, h, step, path)
         except NewtonFailure as failure:
+            stats.failed_solves += 1
+            # First: the same step, its thermal loads ramped in (a homotopy: the
+            # same equation at the end, so the same noise and the same result).
+            if self.thermal is not None:
+                try:
+                    iterations = self._continued(start, CONTINUATION_STAGES)
+                except NewtonFailure:
+                    pass
+                else:
+                    stats.continued_solves += 1
+                    stats.solves += 1
+                    stats.newton_iterations += iterations
+                    stats.max_iterations = max(stats.max_iterations, iterations)
+                    return
+            # Then: Brownian-bridge substeps of the same Wiener increment.
             self.system.w.x.array[:] = start
             self.system.w.x.scatter_forward()
-            stats.failed_solves += 1
             if len(path) >= self.max_depth:
                 raise StepFailure(self.system_index, step, len(path), failure) from failure
             stats.max_depth = max(stats.max_depth, len(path) + 1)

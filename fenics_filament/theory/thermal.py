@@ -112,13 +112,22 @@ def implicit_euler_stationary_covariance(K, C, kT, dt):
     return (Phi * v) @ Phi.T
 
 
-def implicit_euler_lyapunov_covariance(K, C, kT, dt):
-    """The same covariance by a direct discrete Lyapunov solve (small systems; reference/check)."""
+def implicit_euler_lyapunov_covariance(K, C, kT, dt, K_noise=None):
+    """The same covariance by a direct discrete Lyapunov solve (small systems; reference/check).
+
+    ``K_noise``: thermal impulses of covariance ``2 T dt C + T dt^2 K_noise``
+    (``implicit_euler_gibbs``, docs/dynamics.md Eq. (D14)) instead of ``2 T dt C``;
+    with ``K_noise = K`` the stationary covariance is the Gibbs ``T K^-1`` at any dt.
+    """
     M = C + dt * K
     A = linalg.solve(M, C)
     B = linalg.solve(M, np.eye(K.shape[0]))
-    Q = 2 * kT * dt * B @ C @ B.T
-    return linalg.solve_discrete_lyapunov(A, Q)
+    noise = 2 * kT * dt * C
+    if K_noise is not None:
+        noise = noise + kT * dt**2 * K_noise
+    Q = B @ noise @ B.T
+    S = linalg.solve_discrete_lyapunov(A, 0.5 * (Q + Q.T))
+    return 0.5 * (S + S.T)
 
 
 def implicit_euler_mean_quadratic(K, C, G, kT, dt):

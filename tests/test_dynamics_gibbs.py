@@ -1,0 +1,133 @@
+"""``implicit_euler_gibbs``: implicit Euler whose stationary law is Gibbs at any Δt (Eq. (D14)).
+
+1. Linear analysis on the assembled chain: with the soft-stiffness thermal loads
+   (covariance k_BT K_soft) the discrete Lyapunov solution of the linearised step
+   is the chain's Gibbs covariance at every Δt; without them it is implicit Euler's.
+2. The nonlinear beam, the main job's filament (400 elements, τ = 1 pN, 293 K,
+   Δt = 0.01 s): equipartition of sine modes whose λΔt spans 0.02 … 7e5, and
+   ⟨ΔL⟩ against the chain's Gibbs value, where implicit Euler is > 10 SE low.
+"""
+
+import dolfinx_solver  # noqa: F401  (before dolfinx)
+
+import numpy as np
+import pytest
+
+from fenics_filament.analysis.statistics import mean_and_error
+from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.fe.linearisation import excess_length_hessian, sine_mode_functionals
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.physics.overdamped import OverdampedStepper
+from fenics_filament.physics.static import solve_static
+from fenics_filament.theory import thermal
+
+TAU = 1.0  # pN
+
+
+def _scene(elements=20, length=4.0, dt=0.01, scheme="implicit_euler_gibbs", count=1, steps=10):
+    return scene_from_mapping(
+        {
+            "filament": {"length": length, "elements": elements, "count": count},
+            "supports": {
+                "left": {"type": "pinned"},
+                "right": {"type": "roller", "force": [TAU, 0]},
+            },
+            "time": {"dt": dt, "steps": steps, "burn_in": min(300, steps // 5), "scheme": scheme},
+            "solver": {"rtol": 1e-6},
+            "ensemble": {"seed": 5},
+            "output": {"xdmf": False},
+        }
+    )
+
+
+def _stepper(scene, seed=3):
+    system = FilamentSystem(scene.filament, scene.supports)
+    solve_static(system, scene.solver)
+    stepper = OverdampedStepper(
+        system,
+        scene.environment,
+        scene.drag,
+        scene.time.dt,
+        scene.solver,
+        seed=seed,
+        scheme=scene.time.scheme,
+    )
+    return system, stepper
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1e-2, 1e-1])
+def test_linearised_step_is_gibbs_at_any_dt(dt):
+    """⟨ΔL⟩ of the linearised chain, 20 elements of 4 µm (λΔt ~ 1e-2 … 1e9): Gibbs to 1e-4.
+
+    The soft-stiffness noise covers bending and the tension's string stiffness;
+    what it leaves out (the stiff axial and shear parts, the difference between
+    the Reissner geometric stiffness and the string form off the shear
+    constraint) acts on modes that carry no ΔL.
+    """
+    system, stepper = _stepper(_scene(dt=dt))
+    K, C, free = stepper.linearisation()
+    K_noise = stepper.noise_stiffness()
+    G = excess_length_hessian(system, free)
+    kT = stepper.kT
+    gibbs = thermal.chain_gibbs_mean_quadratic(K, G, kT)
+    S = thermal.implicit_euler_lyapunov_covariance(K, C, kT, dt, K_noise=K_noise)
+    assert abs(0.5 * float(np.sum(G * S)) / gibbs - 1) < 1e-4
+    euler = thermal.implicit_euler_mean_quadratic(K, C, G, kT, dt)
+    assert euler / gibbs < 0.97  # the bias the extra noise removes
+    assert 0.5 * float(
+        np.sum(G * thermal.implicit_euler_lyapunov_covariance(K, C, kT, dt))
+    ) == pytest.approx(euler, rel=1e-5)
+
+
+def test_equipartition_mode_by_mode_on_the_main_job_filament():
+    """⟨u_n²⟩ of sine modes n = 1 … 360 of the paper's filament at Δt = 0.01 s, 2000 steps.
+
+    Against the chain's Gibbs variances a_n·(k_BT K⁻¹)·a_n, each within 4 of its
+    own block-averaged standard errors. λΔt runs from 0.02 (n = 1) to ~4e5
+    (n = 360); implicit Euler would give 1/(1 + λΔt/2) of Gibbs, below 0.5 from
+    n = 5 on (its errors are ~2 % there: the test can fail it many times over).
+    The last modes below the mesh's limit (n ≳ 0.95 N: 0.64 of Gibbs at n = 390,
+    0.015 at 399, measured) are shear-dominated zig-zags, stiff modes that the
+    soft-stiffness noise leaves to implicit Euler; they carry < 0.3 % of ⟨ΔL⟩.
+    """
+    modes = (1, 2, 3, 5, 8, 16, 32, 64, 128, 256, 360)
+    scene = _scene(elements=400, length=20.0, dt=0.01)
+    system, stepper = _stepper(scene, seed=8)
+    static = system.w.x.array.copy()
+    K, C, free = stepper.linearisation()
+    A = sine_mode_functionals(system, free, modes)
+    gibbs = np.einsum("ni,ij,nj->n", A, thermal.chain_gibbs_covariance(K, stepper.kT), A)
+    lam = thermal.implicit_euler_mode_variances(K, C, stepper.kT, 0.01)[0]
+    assert lam[0] * 0.01 < 0.05 and lam[-1] * 0.01 > 1e5  # the chain's λΔt range
+    amplitudes = []
+    for k in range(2000):
+        stepper.step(k)
+        if k >= 100:
+            amplitudes.append(A @ (system.w.x.array - static)[free])
+    u2 = np.array(amplitudes) ** 2
+    for i, n in enumerate(modes):
+        est = mean_and_error(u2[:, i])
+        assert abs(est["mean"] - gibbs[i]) < 4 * est["stderr"], (n, est["mean"] / gibbs[i], est)
+        if n >= 5:
+            assert est["stderr"] / gibbs[i] < 0.1  # sharp where implicit Euler is < 0.5
+    assert stepper.statistics.max_depth <= 1
+
+
+def test_main_job_filament_matches_gibbs_and_implicit_euler_does_not(tmp_path):
+    """The main job's filament (5 per system, 400 elements, τ = 1 pN, 293 K, Δt = 0.01 s).
+
+    ``implicit_euler_gibbs``: ⟨ΔL⟩ within 4 correlated standard errors
+    (stderr_thermal) of the chain's Gibbs value; the paper's implicit Euler in
+    the same set-up more than 10 of its standard errors below it.
+    """
+    gibbs = run_scene(_scene(400, 20.0, 0.01, count=5, steps=2000), tmp_path / "g")
+    euler = run_scene(_scene(400, 20.0, 0.01, "implicit_euler", count=5, steps=600), tmp_path / "e")
+    g, e = gibbs["excess_length"], euler["excess_length"]
+    reference = gibbs["theory"]["chain_gibbs"]
+    assert gibbs["theory"]["chain_scheme"] == reference
+    assert abs(g["mean"] - reference) < 4 * g["stderr_thermal"], (g, reference)
+    assert (reference - e["mean"]) > 10 * e["stderr_thermal"], (e, reference)
+    assert euler["theory"]["deviation_in_stderr"] == pytest.approx(
+        (e["mean"] - euler["theory"]["chain_implicit_euler"]) / e["stderr_thermal"]
+    )
