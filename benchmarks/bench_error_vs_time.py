@@ -109,8 +109,10 @@ def run_point(elements: int, dt: float, scheme: str, budget: float) -> dict:
     cpu = time.process_time() - start
     dl, u1 = np.array(dl), np.array(u1) ** 2
     est = [mean_and_error(dl[:, i]) for i in range(dl.shape[1])]
-    mean = float(np.mean([e["mean"] for e in est]))
+    means = np.array([e["mean"] for e in est])
+    mean = float(np.mean(means))
     se = float(np.sqrt(sum(e["stderr"] ** 2 for e in est)) / len(est))
+    spread = float(np.std(means, ddof=1) / np.sqrt(len(means)))
     u_est = [mean_and_error(u1[:, i]) for i in range(u1.shape[1])]
     u_mean = float(np.mean([e["mean"] for e in u_est]))
     u_se = float(np.sqrt(sum(e["stderr"] ** 2 for e in u_est)) / len(u_est))
@@ -126,13 +128,15 @@ def run_point(elements: int, dt: float, scheme: str, budget: float) -> dict:
         "iterations_per_step": stepper.statistics.to_dict()["iterations_per_step"],
         "mean": mean,
         "stderr": se,
+        "spread": spread,
+        "plateau": all(e["plateau"] for e in est),
         "chain_gibbs": reference["chain_gibbs"],
         "chain_scheme": reference["chain_scheme"],
         "continuum": continuum,
         "corrected": mean + correction,
         "error_continuum": abs(mean + correction - continuum) / continuum,
         "error_chain": abs(mean - reference["chain_gibbs"]) / reference["chain_gibbs"],
-        "stderr_relative": se / reference["chain_gibbs"],
+        "stderr_relative": max(se, spread) / reference["chain_gibbs"],
         "u1": u_mean,
         "u1_stderr": u_se,
         "u1_exact": u1_exact,
@@ -148,7 +152,7 @@ def plot(points: list[dict], path: Path) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     markers = {50: "o", 100: "s", 200: "^", 400: "D"}
-    colours = {"midpoint": "C0", "implicit_euler": "C3"}
+    colours = {"implicit_euler_gibbs": "C2", "midpoint": "C0", "implicit_euler": "C3"}
     for ax, key, se, title in (
         (axes[0], "error_continuum", "stderr_relative", "⟨ΔL⟩ + unresolved modes vs continuum"),
         (axes[1], "u1_error", None, "⟨u_1²⟩ vs chain Gibbs"),
@@ -182,7 +186,7 @@ def plot(points: list[dict], path: Path) -> None:
 
 def table(points: list[dict]) -> str:
     lines = [
-        "| scheme | elements | Δt [s] | steps | CPU [s] | it/step | ⟨ΔL⟩ [µm] | SE | "
+        "| scheme | elements | Δt [s] | steps | CPU [s] | it/step | ⟨ΔL⟩ [µm] | SE (spread) | "
         "chain Gibbs | err vs chain | ⟨ΔL⟩ + unresolved | err vs continuum | "
         "⟨u_1²⟩/exact |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -191,7 +195,8 @@ def table(points: list[dict]) -> str:
         lines.append(
             f"| {p['scheme']} | {p['elements']} | {p['dt']:g} | {p['steps']} | "
             f"{p['cpu_seconds']:.1f} | {p['iterations_per_step']:.2f} | {p['mean']:.5f} | "
-            f"{p['stderr']:.1e} | {p['chain_gibbs']:.5f} | {100 * p['error_chain']:.2f} % | "
+            f"{p['stderr']:.1e} ({p['spread']:.1e}){'' if p['plateau'] else ' *'} | "
+            f"{p['chain_gibbs']:.5f} | {100 * p['error_chain']:.2f} % | "
             f"{p['corrected']:.5f} | {100 * p['error_continuum']:.2f} % | "
             f"{p['u1'] / p['u1_exact']:.3f} ± {p['u1_stderr'] / p['u1_exact']:.3f} |"
         )
@@ -203,7 +208,9 @@ def main():
     parser.add_argument("--budget", type=float, default=20.0, help="CPU seconds per point")
     parser.add_argument("--elements", type=int, nargs="+", default=[50, 100, 400])
     parser.add_argument("--dts", type=float, nargs="+", default=[1e-4, 1e-3, 1e-2, 1e-1, 1.0])
-    parser.add_argument("--schemes", nargs="+", default=["midpoint", "implicit_euler"])
+    parser.add_argument(
+        "--schemes", nargs="+", default=["implicit_euler_gibbs", "midpoint", "implicit_euler"]
+    )
     parser.add_argument("--out", default="results/error_vs_time")
     args = parser.parse_args()
     out = Path(args.out)
@@ -231,6 +238,7 @@ def main():
     good = [p for p in points if "error" not in p]
     plot(good, out / "error_vs_time.png")
     print(table(good))
+    print("(* a filament's block-averaging error had not plateaued: its SE is too small)")
     print(f"wrote {out / 'error_vs_time.json'}, {out / 'error_vs_time.png'}")
 
 

@@ -23,7 +23,7 @@ import sys
 
 from fenics_filament.errors import RunIncomplete, SceneError
 from fenics_filament.estimate import available_memory, estimate, memory_problem
-from fenics_filament.io.console import NOTHING_TO_COMPUTE, result_block
+from fenics_filament.io.console import NOTHING_TO_COMPUTE, reference_block, result_block
 from fenics_filament.io.scene import load_scene, main_scene, scene_json
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -186,6 +186,19 @@ def _check(args) -> int:
     print(cost.describe(available_memory()), file=sys.stderr)
     if cost.nothing_to_compute:
         print(NOTHING_TO_COMPUTE, file=sys.stderr)
+    if scene.time is not None and scene.environment.temperature > 0:
+        # The references the run will be compared with (builds the FE chain: dolfinx).
+        import dolfinx_solver  # noqa: F401  (must precede dolfinx)
+
+        from fenics_filament.analysis.references import thermal_reference, unresolved_modes
+
+        try:
+            reference = thermal_reference(scene)
+            unresolved = unresolved_modes(scene, reference if scene.potential is None else None)
+        except Exception as exc:  # noqa: BLE001  (a reference never fails a check)
+            print(f"theory: no reference ({exc!r})", file=sys.stderr)
+        else:
+            print(reference_block(scene, reference, unresolved), file=sys.stderr)
     return EXIT_OK
 
 

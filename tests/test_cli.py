@@ -129,3 +129,13 @@ def test_help_is_plain_text():
         assert "usage: fenics-filament" in text
         assert "``" not in text and ":func:" not in text and ":mod:" not in text
     assert "--no-progress" in run_cli(["run", "--help"], ".").stdout
+
+
+def test_check_prints_the_references_of_a_thermal_scene(tmp_path):
+    """Before a run: the exact mean of the scheme, Gibbs, continuum and the unresolved modes."""
+    (tmp_path / "scene.toml").write_text(SCENE + "\n[time]\ndt = 0.01\nsteps = 10\n")
+    run = run_cli(["check", "scene.toml"], tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert json.loads(run.stdout)["time"]["scheme"] == "implicit_euler_gibbs"
+    for text in ("chain_scheme =", "chain_gibbs =", "continuum =", "unresolved modes (n > 20)"):
+        assert text in run.stderr, run.stderr

@@ -199,3 +199,34 @@ def result_block(summary: dict, out) -> str:
     extra = "".join(f", {out}/{name}" for name in files.get(mode, []))
     lines.append(f"  files: {out}/summary.json{extra}")
     return "\n".join(lines)
+
+
+def reference_block(scene, reference: dict | None, unresolved: dict | None) -> str:
+    """What ``fenics-filament check`` prints of a thermal scene's references, before a run."""
+    lines = [f"theory for time.scheme = {scene.time.scheme!r}, dt = {scene.time.dt:g} s:"]
+    if reference is None:
+        lines.append("  no thermal reference (a potential: only the unresolved-modes correction)")
+    elif "chain_scheme" not in reference:
+        lines.append(f"  {reference.get('note', 'no thermal reference')}")
+    else:
+        lines.append(
+            f"  chain_scheme = {reference['chain_scheme']:.4g} µm (what the run must match), "
+            f"chain_gibbs = {reference['chain_gibbs']:.4g} µm, "
+            f"chain_implicit_euler = {reference['chain_implicit_euler']:.4g} µm"
+        )
+        if "continuum" in reference:
+            lines.append(f"  continuum = {reference['continuum']:.4g} µm")
+    if unresolved is not None and "correction" in unresolved:
+        n, correction = scene.filament.elements, unresolved["correction"]
+        text = (
+            f"  unresolved modes (n > {n}): +{correction:.4g} µm "
+            "added as excess_length.mean_with_unresolved_modes"
+        )
+        if "validity" in unresolved:
+            ok = "valid" if unresolved["validity"] < 0.1 else "NOT valid"
+            text += (
+                f"; potential curvature / (κ z_(N+1)^4) = {unresolved['validity']:.2g} ({ok}: "
+                "must be << 1)"
+            )
+        lines.append(text)
+    return "\n".join(lines)
