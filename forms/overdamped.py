@@ -112,15 +112,9 @@ def split_midpoint_jacobian_mip(
     u_m, theta_m = midpoint_state(u, theta, u_n, theta_n)
     axial, shear, _ = reissner.material_strains(u, theta, t0)
     _, _, curvature_m = reissner.material_strains(u_m, theta_m, t0)
-    d_axial, d_shear, d_curvature = reissner.strain_variations(u_m, theta_m, v, eta, t0)
-
-    def lin(expr):
-        return ufl.derivative(expr, w, dw)
-
-    material = EA * lin(axial) * d_axial + GAs * lin(shear) * d_shear
-    material += EI * lin(curvature_m) * d_curvature
-    geometric = section_forces[0] * lin(d_axial) + section_forces[1] * lin(d_shear)
-    return (material + geometric) * dx
+    variations = reissner.strain_variations(u_m, theta_m, v, eta, t0)
+    strains = (axial, shear, curvature_m)
+    return reissner.mip_tangent(strains, variations, w, dw, EA, GAs, EI, section_forces, dx)
 
 
 def stiffness_noise_work(moment, tilt_force, theta_n, v, eta, t0, dx):

@@ -138,8 +138,24 @@ def elastic_jacobian_mip(u, theta, v, eta, w, dw, t0, EA, GAs, EI, section_force
 
     ``w`` is the state the strains depend on and ``dw`` the trial function.
     """
-    axial, shear, curvature = material_strains(u, theta, t0)
-    d_axial, d_shear, d_curvature = strain_variations(u, theta, v, eta, t0)
+    strains = material_strains(u, theta, t0)
+    variations = strain_variations(u, theta, v, eta, t0)
+    return mip_tangent(strains, variations, w, dw, EA, GAs, EI, section_forces, dx)
+
+
+def mip_tangent(strains, variations, w, dw, EA, GAs, EI, section_forces, dx):
+    r"""The MIP tangent of an internal work with given strains and variations.
+
+    The work is :math:`\int (EA\,\Gamma_1\,\delta\Gamma_1 + GA_s\,\Gamma_2\,\delta\Gamma_2
+    + EI\,K\,\delta K)\,ds`, its strains and variations expressions of ``w``.
+
+    Exact material part, geometric part with the independent section forces
+    :math:`(N_k, Q_k)` = ``section_forces``; shared by the static/implicit-Euler
+    residual and the split midpoint one (whose strains and variations are
+    taken at different states).
+    """
+    axial, shear, curvature = strains
+    d_axial, d_shear, d_curvature = variations
 
     def lin(expr):
         return ufl.derivative(expr, w, dw)

@@ -33,7 +33,7 @@ def _scene(elements=20, length=4.0, dt=0.01, scheme="implicit_euler_gibbs", coun
                 "left": {"type": "pinned"},
                 "right": {"type": "roller", "force": [TAU, 0]},
             },
-            "time": {"dt": dt, "steps": steps, "burn_in": min(300, steps // 5), "scheme": scheme},
+            "time": {"dt": dt, "steps": steps, "burn_in": min(500, steps // 5), "scheme": scheme},
             "solver": {"rtol": 1e-6},
             "ensemble": {"seed": 5},
             "output": {"xdmf": False},
@@ -131,3 +131,17 @@ def test_main_job_filament_matches_gibbs_and_implicit_euler_does_not(tmp_path):
     assert euler["theory"]["deviation_in_stderr"] == pytest.approx(
         (e["mean"] - euler["theory"]["chain_implicit_euler"]) / e["stderr_thermal"]
     )
+
+
+def test_coarse_mesh_plus_unresolved_modes_gives_the_continuum(tmp_path):
+    """40 elements of the paper's filament at Δt = 0.01 s: the chain's Gibbs ⟨ΔL⟩ is only
+    0.0405 µm of the continuum 0.0845 µm; adding the exact equilibrium contribution of
+    the modes the mesh does not carry (continuum − chain Gibbs at V0 = 0) must give the
+    continuum within 4 of the run's standard errors (stderr_thermal, 5 × 7500 steps).
+    """
+    scene = _scene(40, 20.0, 0.01, count=5, steps=8000)
+    summary = run_scene(scene, tmp_path)
+    el, theory = summary["excess_length"], summary["theory"]
+    assert theory["continuum"] - theory["chain_gibbs"] > 0.4 * theory["continuum"]
+    deviation = el["mean_with_unresolved_modes"] - theory["continuum"]
+    assert abs(deviation) < 4 * el["stderr_thermal"], (el, theory)
