@@ -141,3 +141,15 @@ def test_bad_potential_input_is_named(old, new, key, tmp_path, capsys):
     path.write_text(text.replace(old, new))
     assert main(["check", str(path)]) != 0
     assert key in capsys.readouterr().err
+
+
+def test_athermal_run_resumes_without_redoing_finished_systems(tmp_path):
+    """The one runner serves athermal runs too: finished systems are kept and skipped."""
+    s = scene("tension", 3, 20)
+    full = run_scene(s, tmp_path, MPI.COMM_SELF)
+    (tmp_path / "systems" / "system_0002.json").unlink()
+    (tmp_path / "summary.json").unlink()
+    before = (tmp_path / "systems" / "system_0000.json").stat().st_mtime_ns
+    resumed = run_scene(s, tmp_path, MPI.COMM_SELF, resume=True)
+    assert (tmp_path / "systems" / "system_0000.json").stat().st_mtime_ns == before
+    assert strip_timings(resumed) == strip_timings(full)

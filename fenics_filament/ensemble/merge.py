@@ -30,6 +30,7 @@ import tempfile
 from pathlib import Path
 
 from fenics_filament.ensemble import checkpoint as store
+from fenics_filament.ensemble.runner import write_summary
 from fenics_filament.ensemble.tasks import task_for
 from fenics_filament.errors import SceneError
 from fenics_filament.io.scene import Scene, load_scene, scene_from_mapping
@@ -99,8 +100,6 @@ def merge(dirs, out, overwrite: bool = False, scene_file=None) -> dict:
     system in two slices, missing systems, or an ``out/summary.json`` that
     exists without ``overwrite``.
     """
-    from fenics_filament.ensemble.runner import write_summary
-
     dirs, out = [Path(d) for d in dirs], Path(out)
     if len({d.resolve() for d in dirs}) != len(dirs):
         raise SceneError("merge", "a folder is named twice")

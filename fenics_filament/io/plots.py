@@ -24,6 +24,7 @@ import json
 import warnings
 from pathlib import Path
 
+import h5py
 import numpy as np
 
 #: At most this many ΔL trajectories are drawn (the histogram uses every filament).
@@ -61,8 +62,6 @@ def reference_lines(theory: dict | None) -> dict[str, float]:
 
 def _read_series(out: Path, systems: list[int]):
     """(time, [steps × filaments] ΔL) of each system's time series that exists."""
-    import h5py
-
     series = []
     for k in systems:
         path = out / "timeseries" / f"system_{k:04d}.h5"
