@@ -3,7 +3,8 @@
 For each time scheme, time step Δt and mesh (elements per filament), one run of
 five of the paper's filaments (L0 = 20 µm, 293 K, pinned–roller, τ = 1 pN,
 ``solver.rtol`` = 1e-6) for a fixed CPU budget, from the static equilibrium of
-the end tension, the first ``BURN`` relaxation times of mode 1 discarded. It
+the end tension, the first ``BURN`` relaxation times of mode 1 discarded (at most the first
+third of the steps the budget allowed). It
 reports, against CPU seconds of the time loop:
 
 - ⟨ΔL⟩ with its block-averaged standard error and its error against the exact
@@ -95,17 +96,20 @@ def run_point(elements: int, dt: float, scheme: str, budget: float) -> dict:
     lam1 = (scene.filament.bending_stiffness * (np.pi / 20) ** 4 + (np.pi / 20) ** 2) / (
         4 * np.pi * 1e-3
     )
-    burn = int(np.ceil(BURN / (lam1 * dt)))
-    dl, u1 = [], []
+    burn_wanted = int(np.ceil(BURN / (lam1 * dt)))
+    states = []
     start = time.process_time()
     k = 0
-    while time.process_time() - start < budget or k < burn + 64:
+    while time.process_time() - start < budget or k < 64:
         stepper.step(k)
         k += 1
-        if k > burn:
-            x = system.w.x.array - static
-            dl.append(system.excess_length())
-            u1.append([float(w @ x[d]) for d, w in rows])
+        x = system.w.x.array - static
+        states.append((system.excess_length(), [float(w @ x[d]) for d, w in rows]))
+    # Burn-in: BURN relaxation times of mode 1, but at most a third of what the budget
+    # allowed (a small Δt cannot equilibrate within the budget: its error shows it).
+    burn = min(burn_wanted, k // 3)
+    dl = [s_[0] for s_ in states[burn:]]
+    u1 = [s_[1] for s_ in states[burn:]]
     cpu = time.process_time() - start
     dl, u1 = np.array(dl), np.array(u1) ** 2
     est = [mean_and_error(dl[:, i]) for i in range(dl.shape[1])]
@@ -123,6 +127,7 @@ def run_point(elements: int, dt: float, scheme: str, budget: float) -> dict:
         "dt": dt,
         "steps": k,
         "burn_in": burn,
+        "burn_in_wanted": burn_wanted,
         "cpu_seconds": cpu,
         "filament_steps_per_second": k * scene.filament.count / cpu,
         "iterations_per_step": stepper.statistics.to_dict()["iterations_per_step"],
@@ -144,7 +149,8 @@ def run_point(elements: int, dt: float, scheme: str, budget: float) -> dict:
     }
 
 
-def plot(points: list[dict], path: Path) -> None:
+def plot(points: list[dict], path: Path, budget: float) -> None:
+    """Error against Δt at equal CPU cost: one line per scheme and mesh."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -153,31 +159,33 @@ def plot(points: list[dict], path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     markers = {50: "o", 100: "s", 200: "^", 400: "D"}
     colours = {"implicit_euler_gibbs": "C2", "midpoint": "C0", "implicit_euler": "C3"}
-    for ax, key, se, title in (
-        (axes[0], "error_continuum", "stderr_relative", "⟨ΔL⟩ + unresolved modes vs continuum"),
-        (axes[1], "u1_error", None, "⟨u_1²⟩ vs chain Gibbs"),
+    for ax, key, title in (
+        (axes[0], "error_continuum", "⟨ΔL⟩ + unresolved modes vs continuum"),
+        (axes[1], "u1_error", "⟨u_1²⟩ vs chain Gibbs"),
     ):
-        for p in points:
-            y = max(p[key], 1e-5)
-            ax.scatter(
-                p["cpu_seconds"],
-                y,
-                marker=markers.get(p["elements"], "x"),
-                color=colours[p["scheme"]],
-                alpha=0.8,
-            )
-            ax.annotate(f"{p['dt']:g}", (p["cpu_seconds"], y), fontsize=6)
-            if se is not None:
-                ax.errorbar(p["cpu_seconds"], y, yerr=p[se], color=colours[p["scheme"]], lw=0.5)
+        for scheme, colour in colours.items():
+            for elements, marker in markers.items():
+                line = sorted(
+                    (p for p in points if p["scheme"] == scheme and p["elements"] == elements),
+                    key=lambda p: p["dt"],
+                )
+                if not line:
+                    continue
+                x = [p["dt"] for p in line]
+                y = [max(p[key], 1e-5) for p in line]
+                ax.plot(x, y, marker=marker, color=colour, alpha=0.8, lw=1)
+                if key == "error_continuum":
+                    se = [p["stderr_relative"] for p in line]
+                    ax.errorbar(x, y, yerr=se, color=colour, lw=0.5, ls="none")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("CPU seconds (time loop)")
+        ax.set_xlabel("Δt [s]")
         ax.set_ylabel("relative error")
-        ax.set_title(title, fontsize=9)
+        ax.set_title(f"{title}, {budget:g} CPU-s per point", fontsize=9)
     for scheme, c in colours.items():
-        axes[0].scatter([], [], color=c, label=scheme)
+        axes[0].plot([], [], color=c, label=scheme)
     for n, m in markers.items():
-        axes[0].scatter([], [], marker=m, color="k", label=f"{n} elements")
+        axes[0].plot([], [], marker=m, color="k", ls="none", label=f"{n} elements")
     axes[0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -212,9 +220,15 @@ def main():
         "--schemes", nargs="+", default=["implicit_euler_gibbs", "midpoint", "implicit_euler"]
     )
     parser.add_argument("--out", default="results/error_vs_time")
+    parser.add_argument("--replot", action="store_true", help="only redraw OUT's JSON")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.replot:
+        good = [p for p in json.loads((out / "error_vs_time.json").read_text()) if "error" not in p]
+        plot(good, out / "error_vs_time.png", args.budget)
+        print(table(good))
+        return
     points = []
     for scheme in args.schemes:
         for elements in args.elements:
@@ -236,7 +250,7 @@ def main():
                 )
     (out / "error_vs_time.json").write_text(json.dumps(points, indent=1))
     good = [p for p in points if "error" not in p]
-    plot(good, out / "error_vs_time.png")
+    plot(good, out / "error_vs_time.png", args.budget)
     print(table(good))
     print("(* a filament's block-averaging error had not plateaued: its SE is too small)")
     print(f"wrote {out / 'error_vs_time.json'}, {out / 'error_vs_time.png'}")

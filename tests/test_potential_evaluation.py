@@ -94,9 +94,10 @@ def test_periodic_field_is_periodic():
     np.testing.assert_allclose(field.value(shifted), field.value(pts), atol=1e-13)
 
 
-TOLERANCES = {  # max error relative to the field's max |V|, |∇V|, |∇∇V| at 16 points/wavelength
+TOLERANCES = {  # max error relative to max |V|, |∇V|, |∇∇V|, default grids (16 points/wavelength)
     "spectral_hermite": (1e-4, 1e-3, 1e-2),
     "grid_fd_bilinear": (2e-2, 1e-1, 2e-1),
+    "hermite_table": (1e-6, 1e-6, 1e-4),  # automatic grid: target 1e-6 in ∇V
 }
 
 
@@ -167,3 +168,81 @@ def test_bad_points_shape():
     field = sample_field(params_for("sine", "force_controlled"))
     with pytest.raises(ValueError, match="shape"):
         field.value(np.zeros(3))
+
+
+# ---------------------------------------------------------------- hermite_table
+PAPER_EXPONENTIAL = dict(  # V0 = 0.175 pN, ξ = 1.6 µm, 43 × 72 = 3096 sine modes
+    kind="exponential", amplitude=0.175, correlation_length=1.6, box=[21.5, 36.0], modes=[43, 72]
+)
+
+
+def relative_errors(approx, exact):
+    return [np.abs(a - e).max() / np.abs(e).max() for a, e in zip(approx, exact, strict=True)]
+
+
+def fd_jacobian_of_gradient(field, pts, h=1e-6):
+    """Central differences of the returned gradient: [:, i, j] = ∂_j (∇V)_i."""
+    out = np.empty((len(pts), 2, 2))
+    for axis in range(2):
+        step = np.zeros(2)
+        step[axis] = h
+        out[:, :, axis] = (field.gradient(pts + step) - field.gradient(pts - step)) / (2 * h)
+    return out
+
+
+def test_hermite_table_meets_target_on_the_paper_exponential_field():
+    params = PotentialParameters(seed=4, evaluation="hermite_table", **PAPER_EXPONENTIAL)
+    field = sample_field(params, realisation=3)
+    pts = np.random.default_rng(5).uniform([-5.0, -5.0], [26.5, 41.0], (3000, 2))
+    approx = field.evaluate(pts)
+    err_v, err_grad, err_hess = relative_errors(approx, field.evaluate(pts, method="direct"))
+    assert err_v < 1e-6 and err_grad < 1e-6 and err_hess < 1e-4
+    assert field.hermite_table.nbytes < 32e6  # ≈ 21 MB at (179, 299) cells
+    hess = approx[2]
+    fd = fd_jacobian_of_gradient(field, pts[:500])
+    np.testing.assert_allclose(fd, hess[:500], rtol=0, atol=1e-7 * np.abs(hess).max())
+    # the compiled kernel and the numpy fallback compute the same arithmetic
+    reference = field.hermite_table.evaluate_numpy(pts)
+    for a, r in zip(approx, reference, strict=True):
+        np.testing.assert_allclose(a, r, rtol=0, atol=1e-13 * np.abs(r).max())
+
+
+@pytest.mark.parametrize("boundary", ["sine", "periodic"])
+def test_hermite_table_hessian_is_jacobian_of_its_gradient_and_converges(boundary):
+    """On a coarse explicit grid (interpolation error ≈ 1e-3, far above the FD error)."""
+    coarse, fine = (
+        sample_field(params_for(boundary, "force_controlled", evaluation="hermite_table", grid=g))
+        for g in ([40, 64], [80, 128])
+    )
+    pts = points(400)  # inside and outside the box: reflections / periods, cell edges
+    _, grad, hess = coarse.evaluate(pts)
+    fd = fd_jacobian_of_gradient(coarse, pts)
+    np.testing.assert_allclose(fd, hess, rtol=0, atol=1e-7 * np.abs(hess).max())
+    exact = coarse.evaluate(pts, method="direct")
+    assert np.abs(hess - exact[2]).max() > 1e3 * np.abs(fd - hess).max()  # discriminating
+    err_coarse = np.abs(grad - exact[1]).max()
+    err_fine = np.abs(fine.gradient(pts) - exact[1]).max()
+    assert err_fine < err_coarse / 10  # fourth order: 2x finer grid, error ~ 1/16
+
+
+def test_hermite_table_boundaries_sine_odd_and_periodic():
+    sine = sample_field(params_for("sine", "exponential", evaluation="hermite_table"))
+    (x0, y0), (lx, ly) = sine.params.origin, sine.params.box
+    s = np.linspace(0, 1, 11)
+    edges = np.concatenate(
+        [np.stack([x0 + lx * s, np.full(11, e)], 1) for e in (y0, y0 + ly)]
+        + [np.stack([np.full(11, e), y0 + ly * s], 1) for e in (x0, x0 + lx)]
+    )
+    pts = points(200)
+    assert np.abs(sine.value(edges)).max() < 1e-14 * np.abs(sine.value(pts)).max()
+    mirror = np.stack([2 * x0 - pts[:, 0], pts[:, 1]], 1)  # odd in x about the edge x0
+    v_m, grad_m, hess_m = sine.evaluate(mirror)
+    v_p, grad_p, hess_p = sine.evaluate(pts)
+    scale = np.abs(v_p).max(), np.abs(grad_p).max(), np.abs(hess_p).max()
+    np.testing.assert_allclose(v_m, -v_p, atol=1e-13 * scale[0])
+    np.testing.assert_allclose(grad_m, grad_p * [1, -1], atol=1e-13 * scale[1])
+    np.testing.assert_allclose(hess_m, hess_p * [[-1, 1], [1, -1]], atol=1e-12 * scale[2])
+    periodic = sample_field(params_for("periodic", "exponential", evaluation="hermite_table"))
+    shifted = pts + np.array(periodic.params.box) * [3, -2]
+    for a, b in zip(periodic.evaluate(shifted), periodic.evaluate(pts), strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())

@@ -20,6 +20,10 @@ Evaluation methods (compared in docs/benchmarks.md):
   Newton linearisation), symmetric only to interpolation accuracy.
 * ``grid_fd_bilinear``: the paper's section VI.B: V on the grid by FFT, ∇V and ∇∇V by
   central finite differences, bilinear interpolation.
+* ``hermite_table``: bicubic Hermite patches of V, V_x, V_y from exact nodal
+  derivatives, 16 monomial coefficients per cell and field precomputed once, one
+  compiled loop per call; Hessian = exact Jacobian of the returned gradient
+  (:mod:`fenics_filament.potentials.patches`, docs/field_evaluation.md).
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fenics_filament.potentials.parameters import EVALUATIONS, PotentialParameters
+from fenics_filament.potentials.patches import HermiteTable
 from fenics_filament.potentials.spectra import periodic_wavenumbers, sine_wavenumbers
 
 
@@ -115,6 +120,8 @@ class RandomField:
         method = self._method(method)
         if method == "direct":
             return self._direct(points, order=2)
+        if method == "hermite_table":
+            return self.hermite_table.evaluate(points)
         if method == "spectral_hermite":
             return self._spectral_hermite(points)
         return self._grid_fd_bilinear(points)
@@ -130,6 +137,12 @@ class RandomField:
         value = np.real(fx @ a @ fy.T)
         force = -np.stack([np.real(dfx @ a @ fy.T), np.real(fx @ a @ dfy.T)], axis=-1)
         return GridSample(x=x, y=y, value=value, force=force)
+
+    @functools.cached_property
+    def hermite_table(self) -> HermiteTable:
+        """The patch table of ``hermite_table`` (built on first use; ``params.grid`` or
+        automatic), with its ``cells``, ``nbytes`` and ``setup_seconds``."""
+        return HermiteTable.build(self)
 
     # ------------------------------------------------------------------ internals
     def _method(self, method: str | None) -> str:

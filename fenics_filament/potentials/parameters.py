@@ -24,7 +24,8 @@ KINDS = ("energy_controlled", "force_controlled", "exponential")
 BOUNDARIES = ("sine", "periodic")
 
 #: Evaluation methods of :class:`RandomField` (measured in docs/benchmarks.md).
-EVALUATIONS = ("direct", "spectral_hermite", "grid_fd_bilinear")
+#: ``hermite_table``: docs/field_evaluation.md.
+EVALUATIONS = ("direct", "spectral_hermite", "grid_fd_bilinear", "hermite_table")
 #: Upper bound on the number of amplitudes Mx·My (memory and cost per evaluation).
 MAX_MODES = 2**20
 
@@ -89,7 +90,9 @@ class PotentialParameters:
         Default method of :meth:`RandomField.evaluate`, one of :data:`EVALUATIONS`.
     ``grid``
         [Nx, Ny] grid intervals per box side for the gridded methods; ``None``
-        chooses :data:`DEFAULT_POINTS_PER_WAVELENGTH` points per shortest wavelength.
+        chooses :data:`DEFAULT_POINTS_PER_WAVELENGTH` points per shortest wavelength
+        (``hermite_table``: the coarsest grid meeting a 1e-6 relative ∇V error,
+        :func:`fenics_filament.potentials.patches.table_grid`).
     """
 
     kind: str
