@@ -1,0 +1,945 @@
+"""Throughput of the Brownian stepper: cost per filament-step against a LAPACK floor.
+
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_throughput.py [--quick]
+
+The paper's filament (L0 = 20 µm, 293 K, pinned–roller, τ = 1 pN, Δt = 0.01 s),
+default scheme (implicit_euler_gibbs) and MIP tangent, solver rtol = 1e-6, from
+the static equilibrium of the end loads (as ``fenics-filament run`` starts).
+Measured, all in one run so the ratios hold on a shared machine:
+
+- the **floor**: LAPACK banded LU (dgbtrf + dgbtrs) of one Newton system of one
+  filament, 3·(elements + 1) unknowns, half-bandwidth 5 (the natural interleaved
+  (u_x, u_y, θ) ordering), minimum over repeats;
+- the **marginal time per step**: (T(n2) − T(n1)) / (n2 − n1) for two runs of n1
+  and n2 steps from the same warmed-up state (the same steps, the same noise),
+  the minimum of each T over repeats; per filament-step, filament-steps/s and the
+  ratio to the floor; Newton iterations per step;
+- a **breakdown** of one step on a throw-away stepper of the same configuration
+  whose SNES callbacks (residual, Jacobian, update hook) and Python hooks (noise
+  draw, thermal loads, potential refresh) are wrapped with timers, and whose
+  factorisation (PETSc event PCSetUp: ordering + numeric LU) and triangular
+  solves (event MatSolve) are read from the PETSc log;
+- scaling of the time per step with the elements (1 filament) and with the
+  filaments per system (40 elements), log–log slopes;
+- the 2-rank MPI speed-up of ``fenics-filament run`` on a small ensemble;
+- peak memory (``resource.getrusage``) against the number of steps.
+
+Prints Markdown; writes docs/throughput.md and docs/figures/throughput.png
+(``--quick``: docs/figures/throughput_quick.png and no docs/throughput.md unless
+``--doc`` is given). ``--quick`` takes about 2 minutes, the full run about 10–15.
+"""
+
+import argparse
+import json
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import dolfinx_solver  # noqa: F401  (MPI before dolfinx)
+from petsc4py import PETSc
+
+import numpy as np
+from scipy.linalg import lapack
+
+from fenics_filament.fe.coupling import PotentialCoupling
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.physics.overdamped import OverdampedStepper
+from fenics_filament.physics.static import solve_static
+from fenics_filament.physics.trajectory import Trajectory
+from fenics_filament.potentials import sample_field
+
+ROOT = Path(__file__).resolve().parents[1]
+DT = 0.01
+L0 = 20.0
+SPACING = 10.0
+
+#: The potentials: none, the paper's force-controlled set (demos/scenes/
+#: force_controlled_tension.toml: V0 = 1/256² pN, ξ = 1 µm, 40 × 160 modes) and the
+#: paper's exponential one (V0 = 0.175 pN, ξ = 1.6 µm, 43 × 72 = 3096 modes), both
+#: `direct` evaluation, in a sine box covering the filaments (see :func:`box`).
+POTENTIALS = {
+    "none": None,
+    "force_controlled": {
+        "kind": "force_controlled",
+        "amplitude": 1.52587890625e-05,
+        "correlation_length": 1.0,
+        "modes": [40, 160],
+    },
+    "exponential": {
+        "kind": "exponential",
+        "amplitude": 0.175,
+        "correlation_length": 1.6,
+        "modes": [43, 72],
+    },
+}
+
+
+def box(count: int) -> dict:
+    """A sine box 2 µm beyond the filament ends and 5 µm beyond the outer filaments."""
+    return {"origin": [-2.0, -5.0], "box": [L0 + 4.0, count * SPACING]}
+
+
+def scene_for(elements: int, count: int, potential: str = "none", steps: int = 100, systems=1):
+    table = {
+        "filament": {"length": L0, "elements": elements, "count": count, "spacing": SPACING},
+        "supports": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},
+        "environment": {"temperature": 293.0},
+        "time": {"dt": DT, "steps": steps},
+        "solver": {"rtol": 1e-6},
+        "ensemble": {"systems": systems, "seed": 1},
+    }
+    if POTENTIALS[potential] is not None:
+        table["potential"] = {
+            **POTENTIALS[potential],
+            **box(count),
+            "seed": 7,
+            "evaluation": "direct",
+        }
+    return scene_from_mapping(table)
+
+
+def build(elements: int, count: int, potential: str = "none"):
+    """(stepper, start state) as the Brownian task builds them (static start, realisation 0)."""
+    scene = scene_for(elements, count, potential)
+    system = FilamentSystem(scene.filament, scene.supports)
+    solve_static(system, scene.solver, name="throughput_start")
+    start = system.w.x.array.copy()
+    coupling = None
+    if scene.potential is not None:
+        coupling = PotentialCoupling(system, sample_field(scene.potential, 0))
+    stepper = OverdampedStepper(
+        system,
+        scene.environment,
+        scene.drag,
+        DT,
+        scene.solver,
+        coupling=coupling,
+        seed=scene.ensemble.seed,
+        max_depth=scene.solver.max_substep_depth,
+        scheme=scene.time.scheme,
+    )
+    return stepper, start
+
+
+def set_state(stepper, state) -> None:
+    w = stepper.system.w
+    w.x.array[:] = state
+    w.x.scatter_forward()
+
+
+# -- the floor -----------------------------------------------------------------
+
+
+def banded_floor(elements: int, repeats: int = 200) -> float:
+    """Seconds of one LAPACK banded LU factor + solve, 3·(elements+1) unknowns, kl = ku = 5."""
+    n, k = 3 * (elements + 1), 5
+    rng = np.random.default_rng(0)
+    ab = rng.uniform(-1.0, 1.0, (3 * k + 1, n))  # dgbtrf storage: kl + ku + 1 bands
+    ab[:k] = 0.0  # + kl rows of fill-in workspace on top
+    ab[2 * k] = 4.0 * k + rng.uniform(0.0, 1.0, n)  # the diagonal (row kl + ku), dominant
+    b = rng.standard_normal(n)
+    best = np.inf
+    inner = max(1, 20000 // n)
+    for _ in range(max(5, repeats // inner)):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            lu, piv, info = lapack.dgbtrf(ab, k, k)
+            x, info2 = lapack.dgbtrs(lu, k, k, b, piv)
+        best = min(best, (time.perf_counter() - t0) / inner)
+    assert info == 0 and info2 == 0
+    return best
+
+
+# -- marginal time per step ------------------------------------------------------
+
+
+def timed_run(stepper, warm_state, first, n):
+    set_state(stepper, warm_state)
+    its0 = stepper.statistics.newton_iterations
+    failed0 = stepper.statistics.failed_solves
+    t0 = time.perf_counter()
+    for k in range(first, first + n):
+        stepper.step(k)
+    wall = time.perf_counter() - t0
+    return (
+        wall,
+        stepper.statistics.newton_iterations - its0,
+        stepper.statistics.failed_solves - failed0,
+    )
+
+
+def marginal(stepper, start, target: float, repeats: int, warm: int = 20, n_max: int = 250):
+    """Marginal seconds per step and Newton its/step after ``warm`` steps.
+
+    n2 is chosen so that one run of n2 steps takes about ``target`` seconds
+    (25 ≤ n2 ≤ n_max), n1 = n2 / 5.
+    """
+    set_state(stepper, start)
+    t0 = time.perf_counter()
+    for k in range(warm):
+        stepper.step(k)
+    pilot = (time.perf_counter() - t0) / warm
+    warm_state = stepper.system.w.x.array.copy()
+    n2 = int(np.clip(target / pilot, 25, n_max))
+    n1 = max(5, n2 // 5)
+    best = {n1: np.inf, n2: np.inf}
+    its = failed = 0
+    for _ in range(repeats):
+        for n in (n1, n2):
+            wall, it, fl = timed_run(stepper, warm_state, warm, n)
+            best[n] = min(best[n], wall)
+            if n == n2:
+                its, failed = it, fl
+    per_step = (best[n2] - best[n1]) / (n2 - n1)
+    return {
+        "s_per_step": per_step,
+        "its_per_step": its / n2,
+        "n1": n1,
+        "n2": n2,
+        "failed": failed,
+        "pilot": pilot,
+    }
+
+
+# -- breakdown ---------------------------------------------------------------------
+
+PIECES = (
+    "noise draw",
+    "thermal loads",
+    "residual assembly",
+    "Jacobian assembly",
+    "factorisation",
+    "triangular solve",
+    "SNES hook (MIP)",
+    "field evaluation",
+    "Python/other",
+)
+
+_EVENTS = ("PCSetUp", "MatSolve", "KSPSolve", "SNESSolve", "SNESFunctionEval", "SNESJacobianEval")
+
+
+def _events():
+    return {name: PETSc.Log.Event(name).getPerfInfo() for name in _EVENTS}
+
+
+def instrument(stepper):
+    """Wrap the SNES callbacks and the stepper's hooks with timers; return the accumulator."""
+    acc = {p: 0.0 for p in PIECES}
+    acc.update({"calls_F": 0, "calls_J": 0, "calls_U": 0, "evaluations": 0})
+    where = {"inside": None}
+    clock = time.perf_counter
+    snes = stepper.problem.solver
+
+    b, (function, f_args, f_kwargs) = snes.getFunction()
+
+    def residual(snes_, x, b_, *a, **kw):
+        where["inside"] = "F"
+        t0 = clock()
+        function(snes_, x, b_, *a, **kw)
+        acc["residual assembly"] += clock() - t0
+        acc["calls_F"] += 1
+        where["inside"] = None
+
+    snes.setFunction(residual, b, args=f_args, kargs=f_kwargs)
+
+    A, P, (jacobian, j_args, j_kwargs) = snes.getJacobian()
+
+    def jac(snes_, x, A_, P_, *a, **kw):
+        where["inside"] = "J"
+        t0 = clock()
+        jacobian(snes_, x, A_, P_, *a, **kw)
+        acc["Jacobian assembly"] += clock() - t0
+        acc["calls_J"] += 1
+        where["inside"] = None
+
+    snes.setJacobian(jac, A, P, args=j_args, kargs=j_kwargs)
+
+    update, u_args, u_kwargs = snes.getUpdate()
+
+    def upd(snes_, iteration, *a, **kw):
+        t0 = clock()
+        update(snes_, iteration, *a, **kw)
+        acc["SNES hook (MIP)"] += clock() - t0
+        acc["calls_U"] += 1
+
+    snes.setUpdate(upd, args=u_args, kargs=u_kwargs)
+
+    coupling = stepper.coupling
+    if coupling is not None:
+        refresh = coupling.update
+
+        def timed_refresh(x):
+            before = coupling.evaluations
+            t0 = clock()
+            refresh(x)
+            dt = clock() - t0
+            acc["field evaluation"] += dt
+            acc["evaluations"] += coupling.evaluations - before
+            # the refresh runs inside the residual/Jacobian callbacks: not assembly
+            if where["inside"] == "F":
+                acc["residual assembly"] -= dt
+            elif where["inside"] == "J":
+                acc["Jacobian assembly"] -= dt
+
+        coupling.update = timed_refresh
+
+    noise = stepper.noise
+    draw = noise.increment
+
+    def timed_draw(step):
+        t0 = clock()
+        out = draw(step)
+        acc["noise draw"] += clock() - t0
+        return out
+
+    noise.increment = timed_draw
+    for name in ("set_thermal_load", "set_stiffness_noise"):
+        method = getattr(stepper, name)
+
+        def timed(*a, _method=method):
+            t0 = clock()
+            _method(*a)
+            acc["thermal loads"] += clock() - t0
+
+        setattr(stepper, name, timed)
+    return acc
+
+
+def breakdown(elements, count, potential, steps, warm=20, blocks=2):
+    """Per-step seconds of each piece on an instrumented throw-away stepper.
+
+    ``blocks`` runs of the same ``steps`` steps from the same warmed-up state;
+    the one with the least total wall time is kept (a shared machine).
+    """
+    stepper, start = build(elements, count, potential)
+    set_state(stepper, start)
+    for k in range(warm):
+        stepper.step(k)
+    warm_state = stepper.system.w.x.array.copy()
+    acc = instrument(stepper)
+    best = None
+    for _ in range(blocks):
+        set_state(stepper, warm_state)
+        for key in acc:
+            acc[key] = 0.0 if isinstance(acc[key], float) else 0
+        its0 = stepper.statistics.newton_iterations
+        e0 = _events()
+        t0 = time.perf_counter()
+        for k in range(warm, warm + steps):
+            stepper.step(k)
+        total = time.perf_counter() - t0
+        e1 = _events()
+        if best is not None and total >= best["total"] * steps:
+            continue
+        its = (stepper.statistics.newton_iterations - its0) / steps
+        ev = {k: e1[k]["time"] - e0[k]["time"] for k in _EVENTS}
+        counts = {k: e1[k]["count"] - e0[k]["count"] for k in _EVENTS}
+        out = {p: acc[p] / steps for p in PIECES if p != "Python/other"}
+        out["factorisation"] = ev["PCSetUp"] / steps
+        out["triangular solve"] = ev["MatSolve"] / steps
+        out["Python/other"] = total / steps - sum(out.values())
+        best = {
+            "pieces": out,
+            "total": total / steps,
+            "its": its,
+            "residuals_per_step": acc["calls_F"] / steps,
+            "jacobians_per_step": acc["calls_J"] / steps,
+            "updates_per_step": acc["calls_U"] / steps,
+            "evaluations_per_step": acc["evaluations"] / steps,
+            "factorisations_per_step": counts["PCSetUp"] / steps,
+            "ksp_solve_event": ev["KSPSolve"] / steps,
+            "snes_function_event": ev["SNESFunctionEval"] / steps,
+            "snes_jacobian_event": ev["SNESJacobianEval"] / steps,
+        }
+    return best
+
+
+def fixed_costs(rows):
+    """Per piece: (fixed, per element) seconds per Newton iteration; 1 filament, V = 0."""
+    rows = [r for r in rows if r["potential"] == "none" and r["count"] == 1]
+    N = [r["elements"] for r in rows]
+    out = {}
+    for piece in PIECES:
+        if piece == "field evaluation":
+            continue
+        y = [max(r["pieces"][piece] / r["its"], 1e-9) for r in rows]
+        out[piece] = affine(N, y)
+    y = [r["total"] / r["its"] for r in rows]
+    out["total"] = affine(N, y)
+    return out
+
+
+# -- MPI and memory (subprocesses) ----------------------------------------------------
+
+
+def mpi_speedup(steps: int, systems: int, elements: int, repeats: int):
+    """Wall seconds of ``fenics-filament run`` under mpirun -n 1 and -n 2."""
+    mpirun = ROOT / ".venv" / "bin" / "mpirun"
+    cli = ROOT / ".venv" / "bin" / "fenics-filament"
+    tmp = Path(tempfile.mkdtemp(prefix="ff_throughput_"))
+    scene = tmp / "scene.toml"
+    scene.write_text(
+        f"""[filament]
+length = {L0}
+elements = {elements}
+count = 1
+[supports]
+left = {{ type = "pinned" }}
+right = {{ type = "roller", force = [1.0, 0.0] }}
+[time]
+dt = {DT}
+steps = {steps}
+[solver]
+rtol = 1e-6
+[ensemble]
+systems = {systems}
+seed = 1
+[output]
+xdmf = false
+"""
+    )
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    walls = {1: [], 2: []}
+    inner = {1: [], 2: []}
+    try:
+        for _ in range(repeats):
+            for n in (1, 2):
+                out = tmp / f"run{n}"
+                cmd = [str(mpirun), "-n", str(n), str(cli), "run", str(scene), "--out", str(out)]
+                cmd += ["--overwrite", "--no-progress"]
+                t0 = time.perf_counter()
+                subprocess.run(cmd, check=True, env=env, capture_output=True)
+                walls[n].append(time.perf_counter() - t0)
+                inner[n].append(json.loads((out / "summary.json").read_text())["wall_time"])
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return {
+        "wall": {n: min(v) for n, v in walls.items()},
+        "run": {n: min(v) for n, v in inner.items()},
+        "steps": steps,
+        "systems": systems,
+        "elements": elements,
+    }
+
+
+def _rss_kib() -> int:
+    """Current resident set size (VmRSS) in KiB (Linux)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    return -1
+
+
+def memory_child(steps: int, elements: int) -> None:
+    """(In a fresh process) peak RSS after building and after a trajectory of ``steps``."""
+    stepper, start = build(elements, 1, "none")
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    rss_before = _rss_kib()
+    trajectory = Trajectory(stepper, 0, steps, start)
+    trajectory.advance(steps)
+    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    rss_after = _rss_kib()
+    series = np.array(trajectory.series)
+    print(
+        json.dumps(
+            {
+                "steps": steps,
+                "built_kib": before,
+                "peak_kib": after,
+                "rss_before_kib": rss_before,
+                "rss_after_kib": rss_after,
+                "series_bytes": steps * (sys.getsizeof(trajectory.series[0]) + 8),
+                "series_array_bytes": series.nbytes,
+            }
+        )
+    )
+
+
+def memory(step_counts, elements: int):
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    rows = []
+    for steps in step_counts:
+        cmd = [sys.executable, __file__, "--memory-child", str(steps), "--elements", str(elements)]
+        t0 = time.perf_counter()
+        res = subprocess.run(cmd, check=True, env=env, capture_output=True, text=True)
+        row = json.loads(res.stdout.strip().splitlines()[-1])
+        row["wall"] = time.perf_counter() - t0
+        rows.append(row)
+    return rows
+
+
+# -- report ------------------------------------------------------------------------------
+
+
+def slope(x, y, tail: int | None = None):
+    x, y = np.log(np.asarray(x, float)), np.log(np.asarray(y, float))
+    if tail:
+        x, y = x[-tail:], y[-tail:]
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def affine(x, y):
+    """(a, b) of y ≈ a + b x, least squares relative to y."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    w = 1.0 / y
+    M = np.column_stack([np.ones_like(x), x]) * w[:, None]
+    a, b = np.linalg.lstsq(M, y * w, rcond=None)[0]
+    return float(a), float(b)
+
+
+def figure(results, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
+    ax = axes[0, 0]
+    el = results["scaling_elements"]
+    N = [r["elements"] for r in el]
+    ax.loglog(N, [1e3 * r["s_per_step"] for r in el], "o-", label="time per step")
+    ax.loglog(
+        N,
+        [1e3 * r["s_per_step"] / r["its_per_step"] for r in el],
+        "s--",
+        label="per Newton iteration",
+    )
+    ax.loglog(N, [1e3 * r["floor"] for r in el], "^:", label="LAPACK banded LU floor")
+    ax.set_xlabel("elements (1 filament)")
+    ax.set_ylabel("ms")
+    ax.set_title(f"slope {results['slopes']['elements_tail']:.2f} (last 3 points)")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+
+    ax = axes[0, 1]
+    fl = results["scaling_filaments"]
+    c = [r["count"] for r in fl]
+    ax.loglog(c, [1e3 * r["s_per_step"] for r in fl], "o-", label="time per step")
+    ax.loglog(c, [1e3 * r["s_per_step"] / r["count"] for r in fl], "s--", label="per filament-step")
+    ax.set_xlabel("filaments per system (40 elements)")
+    ax.set_ylabel("ms")
+    ax.set_title(f"slope {results['slopes']['filaments_tail']:.2f} (last 3 points)")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+
+    ax = axes[1, 0]
+    rows = results["breakdown"]
+    labels = [f"{r['potential'][:5]}\n{r['elements']}×{r['count']}" for r in rows]
+    bottom = np.zeros(len(rows))
+    for piece in PIECES:
+        vals = np.array([100 * r["pieces"][piece] / r["total"] for r in rows])
+        ax.bar(labels, vals, bottom=bottom, label=piece)
+        bottom += vals
+    for i, r in enumerate(rows):
+        ax.text(i, 101, f"{1e3 * r['total']:.1f}", ha="center", fontsize=6)
+    ax.set_ylim(0, 112)
+    ax.set_ylabel("% of one step (ms per step on top)")
+    ax.set_title("one step, split")
+    ax.tick_params(axis="x", labelsize=7)
+    ax.legend(fontsize=6, ncol=3, loc="lower center")
+
+    ax = axes[1, 1]
+    mem = results["memory"]
+    s = [m["steps"] for m in mem]
+    ax.semilogx(s, [m["peak_kib"] / 1024 for m in mem], "o-", label="peak RSS after run")
+    ax.semilogx(s, [m["built_kib"] / 1024 for m in mem], "s--", label="peak RSS before stepping")
+    ax.semilogx(s, [m["rss_after_kib"] / 1024 for m in mem], "^-", label="current RSS after run")
+    ax.semilogx(
+        s, [m["rss_before_kib"] / 1024 for m in mem], "v:", label="current RSS before stepping"
+    )
+    ax.set_xlabel("steps (40 elements, 1 filament)")
+    ax.set_ylabel("MiB")
+    ax.set_title("peak memory")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def markdown(results, command: str) -> str:
+    L = []
+    add = L.append
+    add(f"Command: `{command}` ({results['wall']:.0f} s, {results['date']}).\n")
+    add("### Floor: LAPACK banded LU of one Newton system of one filament\n")
+    add("| elements | unknowns | dgbtrf + dgbtrs [µs] |")
+    add("|---:|---:|---:|")
+    for n, f in sorted(results["floors"].items(), key=lambda kv: int(kv[0])):
+        add(f"| {n} | {3 * (int(n) + 1)} | {1e6 * f:.1f} |")
+    add("")
+    add("### Throughput (marginal cost, after 20 warm-up steps)\n")
+    add(
+        "| potential | elements | filaments | Newton its/step | ms/step | ms/filament-step "
+        "| filament-steps/s | ÷ floor | ÷ (its × floor) | n1, n2 |"
+    )
+    add("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+    for r in results["configs"]:
+        per = r["s_per_step"] / r["count"]
+        add(
+            f"| {r['potential']} | {r['elements']} | {r['count']} | {r['its_per_step']:.2f} "
+            f"| {1e3 * r['s_per_step']:.2f} | {1e3 * per:.3f} | {1 / per:.0f} "
+            f"| {per / r['floor']:.0f} | {per / (r['floor'] * r['its_per_step']):.0f} "
+            f"| {r['n1']}, {r['n2']} |"
+        )
+    add("")
+    add("### One step, split (instrumented throw-away stepper; ms per step)\n")
+    head = " | ".join(PIECES)
+    add(f"| potential | el. | fil. | its | {head} | total | un-instr. |")
+    add("|---|---:|---:|---:|" + "---:|" * (len(PIECES) + 2))
+    for r in results["breakdown"]:
+        vals = " | ".join(f"{1e3 * r['pieces'][p]:.3f}" for p in PIECES)
+        add(
+            f"| {r['potential']} | {r['elements']} | {r['count']} | {r['its']:.2f} | {vals} "
+            f"| {1e3 * r['total']:.3f} | {1e3 * r['uninstrumented']:.3f} |"
+        )
+    add("")
+    add("Per Newton iteration (µs; pieces ÷ its/step; noise and thermal loads are per step):\n")
+    add(f"| potential | el. | fil. | {head} |")
+    add("|---|---:|---:|" + "---:|" * len(PIECES))
+    for r in results["breakdown"]:
+        vals = " | ".join(f"{1e6 * r['pieces'][p] / r['its']:.1f}" for p in PIECES)
+        add(f"| {r['potential']} | {r['elements']} | {r['count']} | {vals} |")
+    add("")
+    fc = results["fixed_costs"]
+    add(
+        "Fixed cost per Newton iteration (V = 0, 1 filament; affine fit over the "
+        "breakdown rows at "
+        + ", ".join(str(n) for n in results["fixed_cost_elements"])
+        + " elements):\n"
+    )
+    add("| piece | µs per iteration, fixed | ns per iteration per element |")
+    add("|---|---:|---:|")
+    for piece, (a, b) in fc.items():
+        add(f"| {piece} | {1e6 * a:.1f} | {1e9 * b:.1f} |")
+    add("")
+    add("Callbacks per step (first breakdown row of each potential):\n")
+    seen = set()
+    for r in results["breakdown"]:
+        if r["potential"] in seen:
+            continue
+        seen.add(r["potential"])
+        add(
+            f"- {r['potential']}: {r['residuals_per_step']:.2f} residuals, "
+            f"{r['jacobians_per_step']:.2f} Jacobians, {r['updates_per_step']:.2f} update hooks, "
+            f"{r['factorisations_per_step']:.2f} factorisations, "
+            f"{r['evaluations_per_step']:.2f} field evaluations; PETSc events per step: "
+            f"KSPSolve {1e3 * r['ksp_solve_event']:.3f} ms, SNESFunctionEval "
+            f"{1e3 * r['snes_function_event']:.3f} ms, SNESJacobianEval "
+            f"{1e3 * r['snes_jacobian_event']:.3f} ms"
+        )
+    add("")
+    sl = results["slopes"]
+    add("### Scaling (no potential)\n")
+    add("| elements (1 filament) | its/step | ms/step | µs/iteration | floor [µs] |")
+    add("|---:|---:|---:|---:|---:|")
+    for r in results["scaling_elements"]:
+        add(
+            f"| {r['elements']} | {r['its_per_step']:.2f} | {1e3 * r['s_per_step']:.3f} "
+            f"| {1e6 * r['s_per_step'] / r['its_per_step']:.1f} | {1e6 * r['floor']:.1f} |"
+        )
+    add("")
+    add(
+        f"Log–log slope of time per step against elements: {sl['elements_all']:.2f} over "
+        f"the whole range, {sl['elements_tail']:.2f} over the last three points; "
+        f"per Newton iteration ≈ {1e6 * sl['iteration_fixed']:.0f} µs "
+        f"+ {1e9 * sl['iteration_per_element']:.0f} ns × elements (affine fit), "
+        f"per step ≈ {1e6 * sl['step_fixed']:.0f} µs + "
+        f"{1e9 * sl['step_per_element']:.0f} ns × elements.\n"
+    )
+    add("| filaments (40 elements) | its/step | ms/step | ms/filament-step |")
+    add("|---:|---:|---:|---:|")
+    for r in results["scaling_filaments"]:
+        add(
+            f"| {r['count']} | {r['its_per_step']:.2f} | {1e3 * r['s_per_step']:.3f} "
+            f"| {1e3 * r['s_per_step'] / r['count']:.3f} |"
+        )
+    add("")
+    add(
+        f"Log–log slope against filaments per system: {sl['filaments_all']:.2f} over the "
+        f"whole range, {sl['filaments_tail']:.2f} over the last three points.\n"
+    )
+    m = results["mpi"]
+    add("### MPI: `fenics-filament run` under mpirun -n 1 and -n 2\n")
+    add(
+        f"{m['systems']} systems × {m['steps']} steps, {m['elements']} elements, 1 filament, "
+        "no output files; minimum of the repeats.\n"
+    )
+    add("| ranks | process wall [s] | summary wall_time [s] |")
+    add("|---:|---:|---:|")
+    for n in (1, 2):
+        add(f"| {n} | {m['wall'][n]:.2f} | {m['run'][n]:.2f} |")
+    add("")
+    add(
+        f"Speed-up: {m['wall'][1] / m['wall'][2]:.2f} (process wall), "
+        f"{m['run'][1] / m['run'][2]:.2f} (the run itself, start-up excluded).\n"
+    )
+    add("### Peak memory (40 elements, 1 filament, `Trajectory` recording ΔL)\n")
+    add(
+        "| steps | peak RSS before stepping [MiB] | peak after [MiB] | peak growth [KiB] "
+        "| current RSS growth [KiB] | ΔL series [KiB] | wall [s] |"
+    )
+    add("|---:|---:|---:|---:|---:|---:|---:|")
+    for r in results["memory"]:
+        add(
+            f"| {r['steps']} | {r['built_kib'] / 1024:.1f} | {r['peak_kib'] / 1024:.1f} "
+            f"| {r['peak_kib'] - r['built_kib']} | {r['rss_after_kib'] - r['rss_before_kib']} "
+            f"| {r['series_bytes'] / 1024:.0f} | {r['wall']:.1f} |"
+        )
+    add("")
+    return "\n".join(L)
+
+
+def where_the_time_goes(results) -> str:
+    """The prose paragraph, from the numbers of this run."""
+    rows = results["breakdown"]
+    lines = []
+    for r in rows:
+        if r["count"] != 1:
+            continue
+        its = r["its"]
+        per_it = {
+            p: r["pieces"][p] / its
+            for p in PIECES
+            if p not in ("noise draw", "thermal loads", "Python/other")
+        }
+        top = sorted(per_it.items(), key=lambda kv: -kv[1])[:3]
+        step_top = sorted(r["pieces"].items(), key=lambda kv: -kv[1])[:3]
+        lines.append(
+            f"- **{r['potential']}, {r['elements']} elements**: {1e3 * r['total']:.2f} ms/step, "
+            f"{its:.2f} its; per iteration "
+            + ", ".join(f"{p} {1e6 * v:.0f} µs" for p, v in top)
+            + "; per step "
+            + ", ".join(f"{p} {100 * v / r['total']:.0f} %" for p, v in step_top)
+            + "."
+        )
+    sl = results["slopes"]
+    fc = results["fixed_costs"]
+    parts = sorted(((p, ab[0]) for p, ab in fc.items() if p != "total"), key=lambda kv: -kv[1])
+    lines.append(
+        f"- **Fixed cost** (does not scale with the mesh): the affine fit of the element "
+        f"scan gives ≈ {1e6 * sl['iteration_fixed']:.0f} µs per Newton iteration "
+        f"+ {1e9 * sl['iteration_per_element']:.0f} ns per element (the breakdown rows: "
+        f"{1e6 * fc['total'][0]:.0f} µs + {1e9 * fc['total'][1]:.0f} ns per element), "
+        f"against a LAPACK floor of {1e6 * results['floors']['100']:.0f} µs for a whole "
+        f"factor + solve at 100 elements. Of the fixed part: "
+        + ", ".join(f"{p} {1e6 * a:.0f} µs" for p, a in parts[:4] if a > 0)
+        + " per iteration (the Python/dolfinx wrappers of each callback: `assign`, "
+        "ghost updates, `apply_lifting`, `set_bc`, the DG0 interpolation of the MIP "
+        "hook, the Python convergence test)."
+    )
+    return "\n".join(lines)
+
+
+STATIC_NOTES = """\
+## How the pieces are measured
+
+- **Marginal cost**: one stepper per configuration (built as `fenics-filament run`
+  builds it: static start, realisation 0 of the potential). After 20 warm-up steps
+  the state is saved; runs of n1 and n2 = 5·n1 steps (n2 chosen so that a run takes
+  a few seconds) start from it with the same step indices (same noise, same work).
+  Time per step = (min T(n2) − min T(n1)) / (n2 − n1); ΔL recording and output are
+  not included (`stepper.step` only).
+- **Breakdown**: a second, throw-away stepper of the same configuration. The SNES
+  residual, Jacobian and update callbacks are read back (`snes.getFunction()`,
+  `getJacobian()`, `getUpdate()`), wrapped with `time.perf_counter` timers and set
+  again; `ThermalNoise.increment`, `set_thermal_load`, `set_stiffness_noise` and
+  `PotentialCoupling.update` are wrapped as instance attributes. The potential's
+  refresh (field evaluation and the nodal copies) runs inside the residual and
+  Jacobian callbacks and is subtracted from them. Factorisation and triangular
+  solve run inside PETSc's KSPSolve (C, called by SNES) and cannot be wrapped from
+  Python: they are the PETSc log events `PCSetUp` (ordering + numeric LU; the
+  symbolic factorisation is reused) and `MatSolve`. "Python/other" = wall time
+  of the step loop − all of the above: SNES bookkeeping (norms, line search
+  `basic`, the Python convergence test `fe/newton.py`, vector copies), the
+  stepper's own Python (`w_n` copy, `isfinite`, statistics), KSP overhead outside
+  factor/solve, and the timers themselves. Residual assembly includes dolfinx's
+  `assign`, `apply_lifting`, `set_bc` and ghost updates, i.e. the whole callback.
+- **Floor**: `scipy.linalg.lapack.dgbtrf` + `dgbtrs` on a diagonally dominant
+  random band matrix of 3·(elements+1) unknowns, kl = ku = 5 (the bandwidth of
+  the natural (u_x, u_y, θ)-interleaved numbering of one filament), min over
+  repeats, including the f2py call overhead (≈ 2–3 µs).
+- **Potentials**: `direct` evaluation; force-controlled V0 = 1/256² pN, ξ = 1 µm,
+  40 × 160 = 6400 modes (demos/scenes/force_controlled_tension.toml); exponential
+  V0 = 0.175 pN, ξ = 1.6 µm, 43 × 72 = 3096 modes; sine box from (−2, −5) µm of
+  size (L0 + 4) × (10·filaments) µm, so that it covers every filament.
+- Nothing here needed a library change. What cannot be separated without one:
+  the cost inside SNESSolve that is neither a callback nor a KSP event (SNES's own
+  vector norms and copies against the Python convergence test) is one number,
+  "Python/other"; splitting it would need a PETSc log stage around the
+  convergence test inside `fe/newton.py`.
+"""
+
+
+def run(args):
+    quick = args.quick
+    t_start = time.perf_counter()
+    target = 1.0 if quick else 2.5
+    repeats = 2 if quick else 3
+    PETSc.Log.begin()  # event timers for factor/solve (negligible overhead)
+    results = {"quick": quick, "date": time.strftime("%Y-%m-%d %H:%M")}
+
+    if quick:
+        configs = [(p, e, c) for p in POTENTIALS for e, c in ((100, 1), (400, 1), (100, 5))]
+        configs += [("none", 40, 50)]
+        el_scan = [50, 200, 800, 3200]
+        fil_scan = [1, 5, 20, 100]
+        mem_steps = [200, 2000]
+        mpi = dict(steps=150, systems=2, elements=100, repeats=1)
+    else:
+        configs = [
+            (p, e, c)
+            for p in POTENTIALS
+            for e, c in ((100, 1), (100, 5), (100, 50), (400, 1), (400, 5), (40, 50))
+        ]
+        el_scan = [50, 100, 200, 400, 800, 1600, 3200, 6400]
+        fil_scan = [1, 2, 5, 10, 20, 50, 100]
+        mem_steps = [200, 2000, 20000]
+        mpi = dict(steps=1000, systems=4, elements=100, repeats=2)
+
+    floors = results["floors"] = {}
+
+    def floor(n):
+        if str(n) not in floors:
+            floors[str(n)] = banded_floor(n)
+        return floors[str(n)]
+
+    for n in sorted({c[1] for c in configs} | set(el_scan) | {40, 100}):
+        floor(n)
+
+    rows = []
+    for potential, elements, count in configs:
+        stepper, start = build(elements, count, potential)
+        m = marginal(stepper, start, target * (1 if count < 50 else 1.5), repeats)
+        rows.append({"potential": potential, "elements": elements, "count": count, **m})
+        rows[-1]["floor"] = floor(elements)
+        print(
+            f"  {potential:16s} {elements:5d} el × {count:3d}: {1e3 * m['s_per_step']:.3f} ms/step,"
+            f" {m['its_per_step']:.2f} its",
+            file=sys.stderr,
+            flush=True,
+        )
+        del stepper
+    results["configs"] = rows
+
+    scan = []
+    for elements in el_scan:
+        stepper, start = build(elements, 1)
+        m = marginal(stepper, start, target, repeats)
+        scan.append({"elements": elements, **m, "floor": floor(elements)})
+        print(f"  scan {elements} el: {1e3 * m['s_per_step']:.3f} ms", file=sys.stderr, flush=True)
+    results["scaling_elements"] = scan
+    fscan = []
+    for count in fil_scan:
+        stepper, start = build(40, count)
+        m = marginal(stepper, start, target, repeats)
+        fscan.append({"count": count, **m})
+        print(f"  scan {count} fil: {1e3 * m['s_per_step']:.3f} ms", file=sys.stderr, flush=True)
+    results["scaling_filaments"] = fscan
+    N = [r["elements"] for r in scan]
+    t_step = [r["s_per_step"] for r in scan]
+    t_it = [r["s_per_step"] / r["its_per_step"] for r in scan]
+    a_it, b_it = affine(N, t_it)
+    a_st, b_st = affine(N, t_step)
+    results["slopes"] = {
+        "elements_all": slope(N, t_step),
+        "elements_tail": slope(N, t_step, 3),
+        "filaments_all": slope(fil_scan, [r["s_per_step"] for r in fscan]),
+        "filaments_tail": slope(fil_scan, [r["s_per_step"] for r in fscan], 3),
+        "iteration_fixed": a_it,
+        "iteration_per_element": b_it,
+        "step_fixed": a_st,
+        "step_per_element": b_st,
+    }
+
+    bd = []
+    fixed_elements = [40, 100, 400, 1600]
+    b_configs = [("none", e, 1) for e in fixed_elements]
+    b_configs += [(p, e, 1) for p in POTENTIALS if p != "none" for e in (100, 400)]
+    b_configs += [(p, 100, 5) for p in POTENTIALS]
+    for potential, elements, count in b_configs:
+        r = breakdown(elements, count, potential, steps=30 if quick else 100)
+        match = [
+            c
+            for c in rows
+            if (c["potential"], c["elements"], c["count"]) == (potential, elements, count)
+        ]
+        r.update(potential=potential, elements=elements, count=count)
+        r["uninstrumented"] = match[0]["s_per_step"] if match else float("nan")
+        bd.append(r)
+        print(f"  breakdown {potential} {elements}×{count}", file=sys.stderr, flush=True)
+    results["breakdown"] = bd
+    results["fixed_costs"] = fixed_costs(bd)
+    results["fixed_cost_elements"] = fixed_elements
+
+    results["mpi"] = mpi_speedup(**mpi)
+    print("  mpi done", file=sys.stderr, flush=True)
+    results["memory"] = memory(mem_steps, 40)
+    print("  memory done", file=sys.stderr, flush=True)
+    results["wall"] = time.perf_counter() - t_start
+    return results
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="about 2 minutes")
+    parser.add_argument("--doc", type=Path, default=None, help="Markdown file to write")
+    parser.add_argument("--json", type=Path, default=None, help="also dump the raw results")
+    parser.add_argument(
+        "--replot", type=Path, default=None, help="write the report from a --json dump"
+    )
+    parser.add_argument("--memory-child", type=int, default=None, help=argparse.SUPPRESS)
+    parser.add_argument("--elements", type=int, default=40, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.memory_child is not None:
+        memory_child(args.memory_child, args.elements)
+        return
+    if args.replot is not None:
+        results = json.loads(args.replot.read_text())
+        args.quick = results["quick"]
+        for key in ("wall", "run"):  # JSON keys are strings
+            results["mpi"][key] = {int(k): v for k, v in results["mpi"][key].items()}
+    else:
+        results = run(args)
+    command = "OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_throughput.py" + (
+        " --quick" if args.quick else ""
+    )
+    body = markdown(results, command)
+    prose = where_the_time_goes(results)
+    print(body)
+    print("### Where the time goes\n")
+    print(prose)
+    png = ROOT / "docs" / "figures" / ("throughput_quick.png" if args.quick else "throughput.png")
+    figure(results, png)
+    if args.json is not None:
+        args.json.write_text(json.dumps(results, indent=1, default=str))
+    doc = args.doc
+    if doc is None and not args.quick:
+        doc = ROOT / "docs" / "throughput.md"
+    if doc is not None:
+        rel = os.path.relpath(png, doc.parent)
+        text = (
+            "# Throughput of the Brownian stepper\n\n"
+            "Written by `benchmarks/bench_throughput.py` (issue 10, measurement part). "
+            "The paper's filament (L0 = 20 µm, 293 K, pinned–roller, τ = 1 pN, "
+            "Δt = 0.01 s), default scheme (implicit_euler_gibbs), MIP tangent, solver "
+            "rtol = 1e-6; one core per process (OPENBLAS_NUM_THREADS=1) on a 2-core "
+            "machine shared with other jobs: compare numbers within this page, which "
+            "come from one run.\n\n"
+            + body
+            + "\n## Where the time goes\n\n"
+            + prose
+            + f"\n\n![throughput]({rel})\n\n"
+            + STATIC_NOTES
+        )
+        doc.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
