@@ -40,4 +40,9 @@ if [ "${1:-}" = "test" ]; then
   shift
   exec .venv/bin/python -m pytest "$@"
 fi
-exec .venv/bin/fenics-filament run --out results/default "$@"
+# The main job's own folder: a rerun replaces it (--resume continues it instead).
+replace=--overwrite
+for arg in "$@"; do
+  if [ "$arg" = "--resume" ]; then replace=; fi
+done
+exec .venv/bin/fenics-filament run --out results/default $replace "$@"
