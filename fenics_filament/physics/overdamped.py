@@ -40,11 +40,19 @@ CONTINUATION_STAGES = 4
 class StepFailure(RuntimeError):
     """A time step that no substep refinement could make converge."""
 
-    def __init__(self, system: int, step: int, depth: int, cause: NewtonFailure):
+    def __init__(self, system: int, step: int, depth: int, cause: NewtonFailure, scheme=""):
         self.system, self.step, self.depth, self.residual = system, step, depth, cause.residual
+        hint = "lower time.dt, or raise solver.max_substep_depth or solver.max_iterations"
+        if scheme == "implicit_euler_gibbs":
+            # Its soft-stiffness loads kick every fast mode by a full thermal amplitude
+            # at any Δt (docs/dynamics.md): substeps do not make them smaller.
+            hint += (
+                '; with thermal rotations of order 1 per element, time.scheme = "implicit_euler"'
+                " at a small time.dt"
+            )
         super().__init__(
             f"system {system}, step {step}: Newton failed even on substeps of 1/2^{depth} "
-            f"of the step; last residual norm {cause.residual:.3e} ({cause})"
+            f"of the step; last residual norm {cause.residual:.3e} ({hint})"
         )
 
 
@@ -290,7 +298,9 @@ class OverdampedStepper:
             self.system.w.x.array[:] = start
             self.system.w.x.scatter_forward()
             if len(path) >= self.max_depth:
-                raise StepFailure(self.system_index, step, len(path), failure) from failure
+                raise StepFailure(
+                    self.system_index, step, len(path), failure, self.scheme
+                ) from failure
             stats.max_depth = max(stats.max_depth, len(path) + 1)
             if self.noise is None:  # T = 0: the halves of a zero increment
                 first = second = dW
