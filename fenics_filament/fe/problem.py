@@ -26,6 +26,7 @@ Nothing here steps in time or ramps loads: that is the physics layer
 
 from dataclasses import dataclass
 
+import dolfinx.fem.assemble
 import dolfinx.fem.petsc
 import numpy as np
 import ufl
@@ -225,11 +226,14 @@ def newton_problem(
 ):
     """A SNES problem for ``F = 0`` with tangent ``J`` and every hook it needs.
 
+    - a lean residual callback (the same vector as dolfinx's, bit for bit, ~30 µs
+      less per Newton iteration at 400 elements, docs/throughput.md);
     - the MIP section-force update when ``params.tangent == "mip"``;
     - the potential's refresh before every residual and Jacobian with a ``coupling``;
     - ``monitor(snes, iteration, norm)`` as the SNES monitor, if given.
     """
     problem = nonlinear_problem(F, system.w, system.bcs, params, name, J=J)
+    _attach_lean_residual(problem)
     if params.tangent == "mip":
         _attach_section_force_update(problem, system)
     if coupling is not None:
@@ -237,6 +241,43 @@ def newton_problem(
     if monitor is not None:
         problem.solver.setMonitor(monitor)
     return problem
+
+
+def _attach_lean_residual(problem) -> None:
+    """Replace dolfinx's residual callback by one without its per-call generality.
+
+    The system lives on one process (no ghosts to update) and every Dirichlet
+    condition is homogeneous, so, while the iterate ``x`` satisfies them, the
+    lifting term vanishes and the constrained rows are just ``x``: the residual
+    is ``assemble(F)`` with ``b[bc] = x[bc]``, dolfinx's own result. An iterate
+    that does not satisfy the conditions (never met: the start states and the
+    Newton updates keep them) goes through dolfinx's callback.
+    """
+    snes = problem.solver
+    b, (function, _, kwargs) = snes.getFunction()
+    kwargs = dict(kwargs or {})
+    u, form, bcs = kwargs["u"], kwargs["residual"], kwargs["bcs"]
+    if any(np.any(bc.g.x.array != 0) if hasattr(bc.g, "x") else bc.g.value != 0 for bc in bcs):
+        return
+    fixed = (
+        np.concatenate([bc.dof_indices()[0] for bc in bcs]).astype(np.int32)
+        if bcs
+        else np.zeros(0, dtype=np.int32)
+    )
+
+    def residual(snes_, x, b_):
+        values = x.array_r
+        if fixed.size and np.any(values[fixed] != 0):
+            function(snes_, x, b_, **kwargs)
+            return
+        u.x.array[:] = values
+        with b_.localForm() as local:
+            array = local.array
+            array[:] = 0.0
+            dolfinx.fem.assemble._assemble_vector_array(array, form)
+            array[fixed] = values[fixed]
+
+    snes.setFunction(residual, b)
 
 
 def _attach_section_force_update(problem, system: FilamentSystem) -> None:
