@@ -117,7 +117,7 @@ def split_midpoint_jacobian_mip(
     return reissner.mip_tangent(strains, variations, w, dw, EA, GAs, EI, section_forces, dx)
 
 
-def stiffness_noise_work(moment, tilt_force, theta_n, v, eta, t0, dx):
+def stiffness_noise_work(moment, tilt_force, theta, v, eta, t0, dx):
     r"""Virtual work of the soft-stiffness thermal loads of ``implicit_euler_gibbs``, Eq. (D14).
 
     Implicit Euler whose thermal impulses have the covariance
@@ -126,17 +126,19 @@ def stiffness_noise_work(moment, tilt_force, theta_n, v, eta, t0, dx):
     Δt (docs/dynamics.md). The extra part :math:`k_BT\,\Delta t^2 K_{soft}` is the
     impulse of a random load of covariance :math:`k_BT\,K_{soft}`,
     :math:`K_{soft} = \int (EI\,\delta K\,dK + N\,\delta\gamma\,d\gamma)\,ds` (bending
-    and the tension's string stiffness, :math:`\gamma = \mathbf v'\cdot\mathbf t_2(\theta_n)`):
+    and the tension's string stiffness, :math:`\gamma = \mathbf v'\cdot\mathbf t_2(\theta)`):
 
     .. math::
-        \int \big(m\,\eta' + q\,\mathbf v'\cdot\mathbf t_2(\theta_n)\big)\,ds,
+        \int \big(m\,\eta' + q\,\mathbf v'\cdot\mathbf t_2(\theta)\big)\,ds,
 
     with per-element independent :math:`m \sim N(0, k_BT\,EI/h)` (a thermal
     bending moment) and :math:`q \sim N(0, k_BT\,N/h)` (a thermal transverse
     force), DG0 coefficients ``moment`` and ``tilt_force`` refreshed every
-    (sub)step, and ``dx`` the one-point rule.
+    (sub)step, and ``dx`` the one-point rule. ``theta``: the rotation whose
+    normal t2 carries the transverse force — the end-of-step state (a follower
+    load; the time step passes its unknown θ).
     """
-    _, t2 = reissner.director_frame(theta_n)
+    _, t2 = reissner.director_frame(theta)
     dv_ds = reissner.reference_tangent_derivative(v, t0)
     d_eta = reissner.reference_tangent_derivative(eta, t0)
     return (moment * d_eta + tilt_force * ufl.dot(dv_ds, t2)) * dx

@@ -118,15 +118,18 @@ def test_main_job_filament_matches_gibbs_and_implicit_euler_does_not(tmp_path):
     """The main job's filament (5 per system, 400 elements, τ = 1 pN, 293 K, Δt = 0.01 s).
 
     ``implicit_euler_gibbs``: ⟨ΔL⟩ within 4 correlated standard errors
-    (stderr_thermal) of the chain's Gibbs value; the paper's implicit Euler in
-    the same set-up more than 10 of its standard errors below it.
+    (stderr_thermal) of the chain's Gibbs value plus 2 % of it, the bias budget of
+    the scheme at this mesh and step (the frozen-constraint effect, predicted
+    +1.4 % as Δt → 0 at 400 elements and measured +1.3 ± 0.3 %, docs/dynamics.md);
+    the paper's implicit Euler in the same set-up more than 10 of its standard
+    errors below it (it is 74 % low).
     """
     gibbs = run_scene(_scene(400, 20.0, 0.01, count=5, steps=2000), tmp_path / "g")
     euler = run_scene(_scene(400, 20.0, 0.01, "implicit_euler", count=5, steps=600), tmp_path / "e")
     g, e = gibbs["excess_length"], euler["excess_length"]
     reference = gibbs["theory"]["chain_gibbs"]
     assert gibbs["theory"]["chain_scheme"] == reference
-    assert abs(g["mean"] - reference) < 4 * g["stderr_thermal"], (g, reference)
+    assert abs(g["mean"] - reference) < 4 * g["stderr_thermal"] + 0.02 * reference, (g, reference)
     assert (reference - e["mean"]) > 10 * e["stderr_thermal"], (e, reference)
     assert euler["theory"]["deviation_in_stderr"] == pytest.approx(
         (e["mean"] - euler["theory"]["chain_implicit_euler"]) / e["stderr_thermal"]
@@ -137,11 +140,16 @@ def test_coarse_mesh_plus_unresolved_modes_gives_the_continuum(tmp_path):
     """40 elements of the paper's filament at Δt = 0.01 s: the chain's Gibbs ⟨ΔL⟩ is only
     0.0405 µm of the continuum 0.0845 µm; adding the exact equilibrium contribution of
     the modes the mesh does not carry (continuum − chain Gibbs at V0 = 0) must give the
-    continuum within 4 of the run's standard errors (stderr_thermal, 5 × 7500 steps).
+    continuum within 4 of the run's standard errors (stderr_thermal, 5 × 7500 steps)
+    plus 1 % of it: the scheme's own bias at this mesh and step, +1.3 … +2 % of the
+    resolved ΔL (≤ 1 % of the total), the frozen-constraint (Fixman) effect measured
+    and derived in docs/dynamics.md. Without the correction the error is ~50 %.
     """
     scene = _scene(40, 20.0, 0.01, count=5, steps=8000)
     summary = run_scene(scene, tmp_path)
     el, theory = summary["excess_length"], summary["theory"]
-    assert theory["continuum"] - theory["chain_gibbs"] > 0.4 * theory["continuum"]
-    deviation = el["mean_with_unresolved_modes"] - theory["continuum"]
-    assert abs(deviation) < 4 * el["stderr_thermal"], (el, theory)
+    continuum = theory["continuum"]
+    assert continuum - theory["chain_gibbs"] > 0.4 * continuum
+    deviation = el["mean_with_unresolved_modes"] - continuum
+    assert abs(deviation) < 4 * el["stderr_thermal"] + 0.01 * continuum, (el, theory)
+    assert abs(el["mean"] - continuum) > 0.4 * continuum  # the correction is what matters

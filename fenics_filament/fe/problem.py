@@ -176,7 +176,7 @@ def overdamped_problem(
     if external is not None:
         elastic = elastic - external
     F = drag + elastic
-    load = stiffness = None
+    load = stiffness = noise_tangent = None
     # Scales the thermal loads: 1 for the step itself; a continuation that ramps
     # them from 0 (after a failed Newton solve) reaches the same equation at 1.
     noise_scale = constant(1.0)
@@ -189,9 +189,14 @@ def overdamped_problem(
                 fem.Function(S, name="thermal_moment"),
                 fem.Function(S, name="thermal_transverse_force"),
             )
-            F = F - noise_scale * overdamped.stiffness_noise_work(
-                *stiffness, theta_n, v, eta, system.t0, system.dx_reduced
+            # The transverse force follows the end-of-step tangent t2(θ): with the
+            # start-of-step t2(θ_n) the stationary ⟨ΔL⟩ falls ~1 % short at Δt ≥ 1 s
+            # (docs/dynamics.md, "Where it is not exact"); its tangent term joins J.
+            noise = overdamped.stiffness_noise_work(
+                *stiffness, theta, v, eta, system.t0, system.dx_reduced
             )
+            F = F - noise_scale * noise
+            noise_tangent = -noise_scale * ufl.derivative(noise, system.w, ufl.TrialFunction(W))
     if not midpoint:
         beam = beam_tangent(system, params.tangent)
     elif params.tangent == "mip":
@@ -203,6 +208,8 @@ def overdamped_problem(
     else:
         beam = ufl.derivative(elastic, system.w, ufl.TrialFunction(W))
     J = ufl.derivative(drag, system.w) + beam
+    if noise_tangent is not None:
+        J = J + noise_tangent
     if coupling is not None:
         if midpoint:
             coupling.evaluate_at_midpoint(w_n)
