@@ -1,0 +1,155 @@
+"""Frozen-constraint (Fixman) bias of ⟨ΔL⟩: the projected law vs the spring Gibbs law.
+
+Predicts the Δt → 0 bias of the project's implicit-Euler-type schemes on the nonlinear
+beam. Implicit Euler freezes the stiff axial (and shear) modes; when the soft modes are
+resolved the step is then a C-projected Euler scheme, whose stationary law is
+exp(−U/kT) dσ_C (surface measure of the drag metric C on the inextensible manifold),
+not the stiff-spring Gibbs law exp(−U/kT) dσ_C / √det Z with
+
+    Z = ∇Γ1 C⁻¹ ∇Γ1ᵀ
+
+(Fixman 1974; Ciccotti, Lelièvre, Vanden-Eijnden 2008). The Γ2 (shear) block of Z is
+dominated by the constant rotational mobility 1/ζ_r and dropped; the Γ1
+(inextensibility) block is the bead-rod one, tridiagonal in the elements with entries
+t1_e · M_i · t1_{e'} (M_i the nodal mobility), so ln det Z is O(N) per sample.
+
+**Model and sampling.** The rigid-element chain of benchmarks/rigid_chain_gibbs.py
+(imported from this folder): pinned–roller, nodal angles θ_i, exact constraint
+Σ h sin φ_e = 0, flat measure dθ, sampled by self-normalised importance sampling from
+its harmonic law. The projected law is the same weights times √det Z (relative to the
+straight state). Each mean is compared with the exact harmonic ⟨ΔL_T⟩
+(rigid_chain_gibbs.harmonic_exact) through the paired difference with the harmonic
+sample, error from 40 batch means.
+
+**Parameters** (the paper's filament, as in rigid_chain_gibbs): EI = 0.0559 pN µm²,
+τ = 1 pN, kT = 4.0453e-3 pN µm (293 K), L = 20 µm, ζ_∥ = 2πη, ζ_⊥ = 4πη
+(η = 1e-3 pN s/µm²); ``iso`` puts ζ_∥ = ζ_⊥ (a Gibbs law would not change, this one does).
+
+**Run.** ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/fixman_bias.py 50 200000
+[iso]`` (elements, samples; drawn in whole batches of 2000). One line: exact Gibbs /
+harmonic − 1, projected (Fixman) law / harmonic − 1 and the same for ⟨u_1²⟩ (sine
+mode 1). Prototype values: +0.068 % and +2.09 % at 50 elements (isotropic: +3.10 %),
++1.36 % ± 0.06 % at 400.
+
+Context: docs/dynamics.md, "Implicit Euler with Gibbs noise", paragraph "Where it is not
+exact" (the few-% deviation of implicit_euler_gibbs on the nonlinear beam).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+import rigid_chain_gibbs as rg  # noqa: E402
+
+
+def logdetZ(theta, h, P, N, zpar, zperp):
+    """ln det Z of the inextensibility block, per sample of nodal angles theta (B, N+1).
+
+    Z_ee' = Σ_i ∇_i Γ1_e · M_i ∇_i Γ1_e' with ∇_i Γ1_e = ±t1_e at the element's two nodes
+    and the nodal mobility M_i = (t t / ζ_∥ + (I − t t) / ζ_⊥) / w_i (t the nodal tangent,
+    w_i the trapezoidal weight); node 0 is pinned (no mobility), node N is a roller (x only).
+    """
+    phi = theta @ P.T
+    t1 = np.stack([np.cos(phi), np.sin(phi)], -1)  # element tangents (B, e, 2)
+    tn = np.stack([np.cos(theta), np.sin(theta)], -1)  # nodal tangents (B, i, 2)
+    w = np.full(N + 1, h)
+    w[0] = w[-1] = h / 2
+
+    def q(i, a, b):
+        """a · M_i · b at node i."""
+        if i == 0:
+            return 0.0
+        if i == N:  # only x free: M = e_x e_x / (ζ_xx w)
+            zxx = zpar * tn[:, i, 0] ** 2 + zperp * tn[:, i, 1] ** 2
+            return a[:, 0] * b[:, 0] / (zxx * w[i])
+        ca = np.einsum("bc,bc->b", tn[:, i], a)
+        cb = np.einsum("bc,bc->b", tn[:, i], b)
+        dot = np.einsum("bc,bc->b", a, b)
+        return (ca * cb / zpar + (dot - ca * cb) / zperp) / w[i]
+
+    # tridiagonal: diagonal d_e = q(e, t_e, t_e) + q(e+1, t_e, t_e), off-diagonal between
+    # elements e-1 and e (shared node e) o_e = -q(e, t_{e-1}, t_e); det by LU pivots
+    logdet = 0.0
+    piv = None
+    for e in range(N):
+        d = q(e, t1[:, e], t1[:, e]) + q(e + 1, t1[:, e], t1[:, e])
+        if piv is not None:
+            o = -q(e, t1[:, e - 1], t1[:, e])
+            d = d - o**2 / piv
+        piv = d
+        logdet = logdet + np.log(d)
+    return logdet
+
+
+def paired(wt, f, fh, nb=40):
+    """(weighted mean of f) − (mean of fh), and its error from nb batch means."""
+    m = [
+        (a * b).sum() / a.sum() - c.mean()
+        for a, b, c in zip(np.split(wt, nb), np.split(f, nb), np.split(fh, nb), strict=True)
+    ]
+    return (np.sum(wt * f) / np.sum(wt) - fh.mean()), np.std(m, ddof=1) / np.sqrt(nb)
+
+
+def run(N, S, seed=1, iso=False, batch=2000):
+    """Relative deviations from harmonic, each as (value, error).
+
+    Returns exact Gibbs ⟨ΔL⟩, projected-law ⟨ΔL⟩ (both / harmonic_exact − 1) and
+    projected-law ⟨u_1²⟩ / harmonic − 1.
+    """
+    h, P, D, H, A, Q = rg.setup(N)
+    rng = np.random.default_rng(seed)
+    Lc = np.linalg.cholesky(np.linalg.inv(Q))
+    zpar, zperp = (rg.ZPERP, rg.ZPERP) if iso else (rg.ZPAR, rg.ZPERP)
+    W, WF, DL, DLH, U1, U1H = [], [], [], [], [], []
+    z0 = logdetZ(np.zeros((1, N + 1)), h, P, N, zpar, zperp)[0]
+    sgrid = np.arange(1, N) * h
+    mode = 2.0 / N * np.sin(np.pi * sgrid / rg.L)  # projection of y on sine mode 1
+    for _ in range(S // batch):
+        x = rng.standard_normal((batch, N)) @ Lc.T
+        th_lin = x @ A.T
+        phi_lin = th_lin @ P.T
+        bending_h = rg.EI / (2 * h) * ((th_lin @ D.T) ** 2).sum(-1)
+        Uh = bending_h + rg.TAU * h * 0.5 * (phi_lin**2).sum(-1)
+        th, last, ok = rg.complete(x, h)
+        U, phi = rg.energy(th, h, D, P)
+        lw = -(U - Uh) / rg.KT - np.log(np.cos(last))
+        W.append(np.exp(lw))
+        WF.append(np.exp(lw + 0.5 * (logdetZ(th, h, P, N, zpar, zperp) - z0)))
+        DL.append(h * (1 - np.cos(phi)).sum(-1))
+        DLH.append(0.5 * h * (phi_lin**2).sum(-1))
+        U1.append((np.cumsum(h * np.sin(phi), -1)[:, :-1] @ mode) ** 2)
+        U1H.append((np.cumsum(h * phi_lin, -1)[:, :-1] @ mode) ** 2)
+    W, WF, DL, DLH, U1, U1H = map(np.concatenate, (W, WF, DL, DLH, U1, U1H))
+    harm = rg.harmonic_exact(N)
+
+    g, ge = paired(W, DL, DLH)
+    p, pe = paired(WF, DL, DLH)
+    u, ue = paired(WF, U1, U1H)
+    u1h = U1H.mean()
+    return (g / harm, ge / harm), (p / harm, pe / harm), (u / u1h, ue / u1h)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("elements", type=int, help="number of elements N")
+    parser.add_argument("samples", type=int, help="number of harmonic samples")
+    parser.add_argument(
+        "iso", nargs="?", choices=["iso"], help="isotropic drag ζ_∥ = ζ_⊥ in the metric"
+    )
+    args = parser.parse_args()
+    N, S, iso = args.elements, args.samples, args.iso is not None
+
+    (g, ge), (p, pe), (u, ue) = run(N, S, iso=iso)
+    print(
+        f"N={N} iso={iso} S={S}: exact Gibbs/harmonic-1 = {g:+.3%} ± {ge:.3%}; "
+        f"projected(Fixman) law/harmonic-1 = {p:+.3%} ± {pe:.3%}; "
+        f"u1 projected/harm-1 = {u:+.2%} ± {ue:.2%}",
+        flush=True,
+    )
+
+
+if __name__ == "__main__":
+    main()
