@@ -15,3 +15,25 @@ def strip_timings(d):
     if isinstance(d, list):
         return [strip_timings(v) for v in d]
     return d
+
+
+#: A small Brownian ensemble (3 systems of 2 filaments of 12 elements), for run-layer tests;
+#: ``.format(steps=N)``.
+BROWNIAN_SCENE = """
+[filament]
+length = 2.0
+elements = 12
+count = 2
+[supports]
+left = {{ type = "pinned" }}
+right = {{ type = "roller", force = [1.0, 0.0] }}
+[time]
+dt = 0.002
+steps = {steps}
+burn_in = 10
+[ensemble]
+systems = 3
+seed = 7
+[output]
+xdmf = false
+"""

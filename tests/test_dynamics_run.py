@@ -17,30 +17,13 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from conftest import strip_timings
+from conftest import BROWNIAN_SCENE, strip_timings
 
 BIN = Path(sys.executable).parent
 CLI = str(BIN / "fenics-filament")
 MPIRUN = str(BIN / "mpirun")
 
-SCENE = """
-[filament]
-length = 2.0
-elements = 12
-count = 2
-[supports]
-left = {{ type = "pinned" }}
-right = {{ type = "roller", force = [1.0, 0.0] }}
-[time]
-dt = 0.002
-steps = {steps}
-burn_in = 10
-[ensemble]
-systems = 3
-seed = 7
-[output]
-xdmf = false
-"""
+SCENE = BROWNIAN_SCENE
 
 
 def _scene(tmp_path, steps=120):

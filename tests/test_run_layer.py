@@ -15,7 +15,7 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 from mpi4py import MPI
 
 import pytest
-from conftest import strip_timings
+from conftest import BROWNIAN_SCENE, strip_timings
 
 from fenics_filament.ensemble import runner
 from fenics_filament.ensemble.runner import SharedProgress, parse_systems, run_scene
@@ -162,24 +162,7 @@ def test_result_block_names_the_error_bars_of_the_summary():
 
 # ---------------------------------------------------------------- slices and merge
 
-SCENE = """
-[filament]
-length = 2.0
-elements = 12
-count = 2
-[supports]
-left = { type = "pinned" }
-right = { type = "roller", force = [1.0, 0.0] }
-[time]
-dt = 0.002
-steps = 60
-burn_in = 10
-[ensemble]
-systems = 3
-seed = 7
-[output]
-xdmf = false
-"""
+SCENE = BROWNIAN_SCENE.format(steps=60)
 
 
 def cli(*args, cwd):

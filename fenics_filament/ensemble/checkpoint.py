@@ -88,11 +88,16 @@ def _flatten(d, prefix="") -> dict:
     return out
 
 
+def differing_keys(a: dict, b: dict) -> list[str]:
+    """The dotted keys in which two recorded scenes (``resume_scene`` dicts) differ."""
+    a, b = _flatten(a), _flatten(b)
+    return sorted(k for k in a.keys() | b.keys() if a.get(k, None) != b.get(k, None))
+
+
 def _changed_keys(stored: dict | None, scene: Scene) -> str:
     if stored is None:
         return "no scene fingerprint: an older fenics-filament"
-    a, b = _flatten(stored), _flatten(resume_scene(scene))
-    keys = sorted(k for k in a.keys() | b.keys() if a.get(k, None) != b.get(k, None))
+    keys = differing_keys(stored, resume_scene(scene))
     return f"{' or '.join(keys) if keys else 'the scene'} changed"
 
 
@@ -126,9 +131,6 @@ def check_resumable(scene: Scene, out: Path) -> None:
             )
 
 
-_STAT_FIELDS = tuple(sorted(StepStatistics().to_dict().keys() - {"iterations_per_step"}))
-
-
 def save_checkpoint(path: Path, snap: Snapshot, k: int, scene: Scene) -> None:
     """Write the checkpoint of system ``k`` atomically: a temporary file, fsync'd, renamed."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -140,7 +142,7 @@ def save_checkpoint(path: Path, snap: Snapshot, k: int, scene: Scene) -> None:
             state=snap.state,
             step=snap.step,
             series=np.asarray(snap.series),
-            stats=np.array([stats[name] for name in _STAT_FIELDS], dtype=np.int64),
+            stats=np.array([stats[name] for name in StepStatistics.counters()], dtype=np.int64),
             system=k,
             fingerprint=scene_fingerprint(scene),
             scene=json.dumps(resume_scene(scene), sort_keys=True),
@@ -152,14 +154,9 @@ def save_checkpoint(path: Path, snap: Snapshot, k: int, scene: Scene) -> None:
 
 def load_checkpoint(path: Path) -> Snapshot:
     with np.load(path) as data:
-        stats = StepStatistics.from_dict(dict(zip(_STAT_FIELDS, data["stats"], strict=True)))
+        names = StepStatistics.counters()
+        stats = StepStatistics.from_dict(dict(zip(names, data["stats"], strict=True)))
         return Snapshot(data["state"].copy(), int(data["step"]), list(data["series"]), stats)
-
-
-def checkpoint_step(path: Path) -> int:
-    """The step a checkpoint continues from."""
-    with np.load(path) as data:
-        return int(data["step"])
 
 
 def save_result(path: Path, result: dict, scene: Scene) -> None:
@@ -172,4 +169,10 @@ def save_result(path: Path, result: dict, scene: Scene) -> None:
 
 
 def load_result(path: Path) -> dict:
+    """A stored system result as written by :func:`save_result` (with its scene)."""
     return json.loads(Path(path).read_text())
+
+
+def without_bookkeeping(result: dict) -> dict:
+    """A system result without the scene and fingerprint that :func:`save_result` adds."""
+    return {k: v for k, v in result.items() if k not in ("scene", "scene_fingerprint")}

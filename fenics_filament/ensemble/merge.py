@@ -79,8 +79,7 @@ def _read_slices(dirs: list[Path]) -> tuple[dict, dict, list]:
             if not fingerprints:
                 fingerprints[fingerprint], first_scene = d, result.get("scene") or {}
             elif fingerprint not in fingerprints:
-                a, b = store._flatten(first_scene), store._flatten(result.get("scene") or {})
-                keys = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
+                keys = store.differing_keys(first_scene, result.get("scene") or {})
                 raise SceneError(
                     "merge",
                     f"{d} and {next(iter(fingerprints.values()))} are slices of different "
@@ -140,8 +139,7 @@ def merge(dirs, out, overwrite: bool = False, scene_file=None) -> dict:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise SceneError("--out", f"cannot write to {out}: {exc.strerror}") from None
-    strip = ("scene", "scene_fingerprint")
-    results = [{k: v for k, v in found[s][1].items() if k not in strip} for s in sorted(found)]
+    results = [store.without_bookkeeping(found[s][1]) for s in sorted(found)]
     summary = {"scene": recorded, **task.summarise(results)}
     notes = {}
     for _, s in summaries:

@@ -25,7 +25,6 @@ interrupted: each system's noise and field are keyed by its index
 (:mod:`fenics_filament.physics.noise`), its start state is the same.
 """
 
-import json
 import os
 import shutil
 import threading
@@ -322,7 +321,7 @@ def run_scene(
     worst = comm.allreduce(status, op=MPI.MAX)
     shared.close()
     messages = [m for m in comm.gather(message, root=0) or [] if m]
-    gathered = gather_systems(comm, [_strip(r) for r in results])
+    gathered = gather_systems(comm, [store.without_bookkeeping(r) for r in results])
     if worst:
         if comm.rank == 0:
             write_json(
@@ -372,12 +371,3 @@ def write_summary(summary: dict, out: Path, draw_in: Path | None = None) -> dict
         summary.setdefault("notes", {})["figures"] = "no figure could be drawn"
     write_json(out / "summary.json", summary)
     return summary
-
-
-def _strip(result: dict) -> dict:
-    """A system result without the fingerprint bookkeeping of its file."""
-    return {k: v for k, v in result.items() if k not in ("scene", "scene_fingerprint")}
-
-
-def load_summary(out) -> dict:
-    return json.loads((Path(out) / "summary.json").read_text())

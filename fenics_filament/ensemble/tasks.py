@@ -329,9 +329,6 @@ class BrownianTask:
         return summary
 
 
-_STAT_FIELDS = tuple(sorted(StepStatistics().to_dict().keys() - {"iterations_per_step"}))
-
-
 def combine_brownian(results: list[dict], scene: Scene) -> dict:
     """Ensemble summary from the per-system results of a Brownian run (rank 0).
 
@@ -355,12 +352,7 @@ def combine_brownian(results: list[dict], scene: Scene) -> dict:
     ensemble = np.std(samples, ddof=1) / np.sqrt(n) if n > 1 else float("nan")
     total = StepStatistics()
     for r in results:
-        s = StepStatistics.from_dict(r["newton"])
-        for f in _STAT_FIELDS:
-            if f.startswith("max_"):
-                setattr(total, f, max(getattr(total, f), getattr(s, f)))
-            else:
-                setattr(total, f, getattr(total, f) + getattr(s, f))
+        total.add(StepStatistics.from_dict(r["newton"]))
     return {
         "mode": "brownian",
         "excess_length": {

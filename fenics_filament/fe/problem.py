@@ -48,10 +48,6 @@ def beam_tangent(system: FilamentSystem, tangent: str):
     return ufl.derivative(system.elastic_residual(), system.w, ufl.TrialFunction(system.W))
 
 
-def _add(a, b):
-    return b if a is None else (a if b is None else a + b)
-
-
 # -- static equilibrium --------------------------------------------------------
 
 
@@ -341,7 +337,7 @@ def _attach_coupling(problem, coupling: PotentialCoupling) -> None:
 
 def free_dofs(system: FilamentSystem) -> np.ndarray:
     """Indices of the dofs of ``system.w`` that no Dirichlet condition fixes."""
-    size = system.W.dofmap.index_map.size_local * system.W.dofmap.index_map_bs
+    size = system.dof_count
     bcs = system.bcs
     fixed = (
         np.concatenate([bc.dof_indices()[0] for bc in bcs]).astype(int)

@@ -192,6 +192,11 @@ class FilamentSystem:
                 bcs.append(fem.dirichletbc(default_scalar_type(0.0), dofs, self.W.sub(i)))
         return bcs
 
+    @property
+    def dof_count(self) -> int:
+        """Number of dofs of the state ``w`` (all on this process)."""
+        return self.W.dofmap.index_map.size_local * self.W.dofmap.index_map_bs
+
     def nodes_of(self, space: fem.FunctionSpace) -> np.ndarray:
         """For each dof block of a P1 ``space`` on this mesh, its node index.
 

@@ -60,6 +60,14 @@ def reference_lines(theory: dict | None) -> dict[str, float]:
     }
 
 
+def _save(plt, fig, path: Path) -> Path:
+    """Lay out, write and close ``fig``; its path."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _read_series(out: Path, systems: list[int]):
     """(time, [steps × filaments] ΔL) of each system's time series that exists."""
     series = []
@@ -132,11 +140,7 @@ def brownian_figure(summary: dict, out: Path) -> Path | None:
         stride = max(1, len(pooled) // MAX_HISTOGRAM_VALUES)
         hist.hist(pooled[::stride], bins=50, orientation="horizontal", color="C0", alpha=0.7)
     hist.set(xlabel="count (after burn-in)", title="ΔL histogram")
-    fig.tight_layout()
-    path = out / "excess_length.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out / "excess_length.png")
 
 
 def athermal_figure(summary: dict, out: Path) -> Path | None:
@@ -173,11 +177,7 @@ def athermal_figure(summary: dict, out: Path) -> Path | None:
         title=f"athermal ensemble, {len(values)} filaments",
     )
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = out / "excess_length.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out / "excess_length.png")
 
 
 def static_figure(summary: dict, out: Path) -> Path | None:
@@ -206,11 +206,7 @@ def static_figure(summary: dict, out: Path) -> Path | None:
     ax.set(xlabel="x [µm]", ylabel="y [µm]", title="static equilibrium")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = out / "shape.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out / "shape.png")
 
 
 FIGURES = {"brownian": brownian_figure, "athermal": athermal_figure, "static": static_figure}

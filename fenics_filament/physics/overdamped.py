@@ -64,7 +64,7 @@ class StepStatistics:
     newton_iterations: int = 0  # over all converged (sub)step solves
     solves: int = 0  # converged (sub)step solves
     failed_solves: int = 0  # Newton failures that were refined (substep retries)
-    refined_steps: int = 0  # time steps that needed substeps
+    refined_steps: int = 0  # time steps whose first solve failed (continued or substepped)
     continued_solves: int = 0  # failed solves recovered by ramping the thermal loads
     max_depth: int = 0  # deepest bisection level reached
     max_iterations: int = 0  # most Newton iterations in one solve
@@ -76,7 +76,18 @@ class StepStatistics:
 
     @classmethod
     def from_dict(cls, d: dict) -> "StepStatistics":
-        return cls(**{k: int(d[k]) for k in asdict(cls()).keys()})
+        return cls(**{k: int(d[k]) for k in cls.counters()})
+
+    @classmethod
+    def counters(cls) -> tuple[str, ...]:
+        """The stored counters (``to_dict`` adds the derived ``iterations_per_step``)."""
+        return tuple(sorted(asdict(cls()).keys()))
+
+    def add(self, other: "StepStatistics") -> None:
+        """Fold in another trajectory's statistics: counts add, ``max_*`` take the maximum."""
+        for name in self.counters():
+            mine, theirs = getattr(self, name), getattr(other, name)
+            setattr(self, name, max(mine, theirs) if name.startswith("max_") else mine + theirs)
 
 
 class OverdampedStepper:
@@ -137,7 +148,7 @@ class OverdampedStepper:
         q = ufl.TestFunction(system.W)
         weights = fem.assemble_vector(fem.form((q[0] + q[1] + q[2]) * system.dx_nodal)).array
         self.node_weight = weights[self.th].copy()
-        self.size = system.W.dofmap.index_map.size_local * system.W.dofmap.index_map_bs
+        self.size = system.dof_count
         self.noise = ThermalNoise(seed, system_index, dt, self.size) if self.kT > 0 else None
         self.statistics = StepStatistics()
 
@@ -242,11 +253,20 @@ class OverdampedStepper:
         return iterations
 
     def step(self, step: int) -> None:
-        """Advance ``system.w`` by time step ``step``, with that step's own Wiener increment."""
+        """Advance ``system.w`` by time step ``step``, with that step's own Wiener increment.
+
+        A :class:`StepFailure` leaves ``system.w`` at the start of the step.
+        """
         dW = self.noise.increment(step) if self.noise is not None else np.zeros(self.size)
         stats = self.statistics
         before = stats.failed_solves
-        self._advance(step, dW, self.step_size, ())
+        start = self.system.w.x.array.copy()
+        try:
+            self._advance(step, dW, self.step_size, (), start)
+        except StepFailure:
+            self.system.w.x.array[:] = start
+            self.system.w.x.scatter_forward()
+            raise
         stats.steps += 1
         if stats.failed_solves > before:
             stats.refined_steps += 1
@@ -274,8 +294,10 @@ class OverdampedStepper:
             scale.value = 1.0
         return iterations
 
-    def _advance(self, step, dW, h, path) -> None:
-        start = self.system.w.x.array.copy()
+    def _advance(self, step, dW, h, path, start=None) -> None:
+        """Solve (sub)step ``path`` of ``step``; ``start``: a copy of the state it starts from."""
+        if start is None:
+            start = self.system.w.x.array.copy()
         stats = self.statistics
         try:
             iterations = self._solve(dW, h, step, path)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fenics_filament.physics.overdamped import OverdampedStepper, StepFailure, StepStatistics
+from fenics_filament.physics.overdamped import OverdampedStepper, StepStatistics
 
 
 @dataclass
@@ -68,21 +68,15 @@ class Trajectory:
         """Take steps up to ``until`` (exclusive), or fewer if ``should_stop()`` turns true.
 
         ``on_step(step_done)`` is called after every step. On a step that no
-        substep refinement can solve the state is put back to the start of
-        that step (so a snapshot then is a valid checkpoint) and
-        :class:`StepFailure` is raised.
+        substep refinement can solve the stepper leaves the state at the start
+        of that step (so a snapshot then is a valid checkpoint) and
+        :class:`~fenics_filament.physics.overdamped.StepFailure` is raised.
         """
         system = self.stepper.system
         while self._step < min(until, self.steps):
             if should_stop is not None and should_stop():
                 return
-            saved = system.w.x.array.copy()
-            try:
-                self.stepper.step(self._step)
-            except StepFailure:
-                system.w.x.array[:] = saved
-                system.w.x.scatter_forward()
-                raise
+            self.stepper.step(self._step)
             self.series.append(system.excess_length())
             self._step += 1
             if on_step is not None:
