@@ -12,14 +12,24 @@ from fenics_filament.physics.static import solve_static
 
 
 def _scene(
-    temperature, moment=0.0, line_load=(0.0, 0.02), max_iterations=50, dt=2e-3, tangent="mip"
+    temperature,
+    moment=0.0,
+    line_load=(0.0, 0.02),
+    max_iterations=50,
+    dt=2e-3,
+    tangent="mip",
+    max_rotation_step=0.5,
 ):
     return scene_from_mapping(
         {
             "filament": {"length": 2.0, "elements": 16, "line_load": list(line_load)},
             "supports": {"right": {"type": "roller", "force": [1.0, 0.0], "moment": moment}},
             "environment": {"temperature": temperature},
-            "solver": {"max_iterations": max_iterations, "tangent": tangent},
+            "solver": {
+                "max_iterations": max_iterations,
+                "tangent": tangent,
+                "max_rotation_step": max_rotation_step,
+            },
             "time": {"dt": dt, "steps": 10},
         }
     )
@@ -48,7 +58,8 @@ def test_failed_step_recovers_by_substeps(scheme):
     """A large moment and Δt = 0.1 s with a 12-iteration cap and the consistent tangent:
     step 0 diverges from the straight state; the bridge-refined substeps converge; the
     trajectory is finite, reproducible and relaxes to the static equilibrium at T = 0.
-    (The MIP tangent converges on this step without help.)"""
+    (The MIP tangent converges on this step without help, and so does the consistent
+    one with the rotation limit of every Newton step: it is switched off here.)"""
     dt = 0.1
     for temperature in (293.0, 0.0):
         scene = _scene(
@@ -58,6 +69,7 @@ def test_failed_step_recovers_by_substeps(scheme):
             max_iterations=12,
             dt=dt,
             tangent="consistent",
+            max_rotation_step=100.0,
         )
         runs = []
         for _ in range(2):
@@ -80,6 +92,46 @@ def test_failed_step_recovers_by_substeps(scheme):
             reference = FilamentSystem(scene.filament, scene.supports)
             solve_static(reference, scene_from_mapping({"solver": {"load_increments": 8}}).solver)
             assert np.allclose(system.w.x.array, reference.w.x.array, atol=1e-6)
+
+
+def test_rotation_limit_runs_a_filament_at_100_times_room_temperature():
+    """5 µm, 50 elements, 29 300 K (ℓ_P ≈ 0.14 µm), τ = 1 pN, implicit Euler at Δt = 0.01 s.
+
+    Without the rotation limit a Newton step turns elements by several radians and
+    diverges, and even 1/64 substeps fail (step 11 for this seed); with
+    solver.max_rotation_step = 0.5 rad all 300 steps finish, the limit is used and
+    counted, and the pinned end stays at its support exactly."""
+    from fenics_filament.physics.overdamped import StepFailure
+
+    outcome = {}
+    for limit in (100.0, 0.5):
+        scene = scene_from_mapping(
+            {
+                "filament": {"length": 5.0, "elements": 50},
+                "supports": {"right": {"type": "roller", "force": [1.0, 0.0]}},
+                "environment": {"temperature": 29300.0},
+                "solver": {"rtol": 1e-6, "max_rotation_step": limit},
+                "time": {"dt": 0.01, "steps": 300, "scheme": "implicit_euler"},
+            }
+        )
+        system = FilamentSystem(scene.filament, scene.supports)
+        solve_static(system, scene.solver)
+        stepper = OverdampedStepper(
+            system, scene.environment, scene.drag, 0.01, scene.solver, seed=0,
+            scheme="implicit_euler",
+        )  # fmt: skip
+        try:
+            for k in range(300):
+                stepper.step(k)
+        except StepFailure:
+            outcome[limit] = ("failed", k, stepper.statistics)
+        else:
+            outcome[limit] = ("finished", 300, stepper.statistics)
+            left = system.node_coordinates[:, 0].argmin()
+            assert np.all(system.w.x.array[system.node_dofs[left, :2]] == 0.0)
+            assert np.all(np.isfinite(system.w.x.array))
+    assert outcome[100.0][0] == "failed"  # (its diverging iterates pass even 100 rad)
+    assert outcome[0.5][0] == "finished" and outcome[0.5][2].limited_newton_steps > 0
 
 
 @pytest.mark.parametrize(

@@ -140,3 +140,33 @@ def test_bad_toml_and_missing_file(tmp_path):
         load_scene(bad)
     with pytest.raises(SceneError, match="^scene: file not found"):
         load_scene(tmp_path / "nope.toml")
+
+
+def _hot(scheme, dt=0.01):
+    return {
+        "filament": {"length": 5.0, "elements": 50},
+        "supports": {"right": {"type": "roller", "force": [1.0, 0.0]}},
+        "environment": {"temperature": 29300.0},  # 100× room temperature: ℓ_P ≈ 0.14 µm
+        "time": {"dt": dt, "steps": 100, "scheme": scheme},
+    }
+
+
+@pytest.mark.parametrize("scheme", ["implicit_euler_gibbs", "midpoint"])
+def test_exact_scheme_refuses_a_step_newton_cannot_follow(scheme):
+    """At 100× room temperature the exact dynamics turns the tangent by ≈ 1.15 rad rms
+    per step of 0.01 s (measured: Newton fails from 1.1 rad on): refused before the
+    run, naming time.dt, the advised Δt and the other scheme; the advised Δt passes,
+    and implicit Euler (which damps these modes) is not refused."""
+    from fenics_filament.io.scene import ADVISED_TANGENT_STEP, tangent_step
+
+    with pytest.raises(SceneError) as info:
+        scene_from_mapping(_hot(scheme))
+    message = str(info.value)
+    assert message.startswith("time.dt:") and 'time.scheme = "implicit_euler"' in message
+    advised = float(re.search(r"lower time.dt to ≤ ([0-9.e+-]+) s", message).group(1))
+    assert 1e-6 < advised < 1e-3
+    scene = scene_from_mapping(_hot(scheme, dt=advised))
+    assert tangent_step(scene) == pytest.approx(ADVISED_TANGENT_STEP, rel=0.05)
+    scene_from_mapping(_hot("implicit_euler"))
+    room = dict(_hot(scheme), environment={"temperature": 293.0})
+    assert tangent_step(scene_from_mapping(room)) < 0.2  # the paper's filament: far inside

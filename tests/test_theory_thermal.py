@@ -164,3 +164,22 @@ def test_sparse_means_equal_the_dense_ones():
     )
     with pytest.raises(np.linalg.LinAlgError):
         thermal.trace_inverse_product(K - 10 * sparse.identity(n), G)
+
+
+def test_tangent_step_limits():
+    """rms tangent turn per step: for Δt → ∞ each mode decorrelates, ⟨Δθ²⟩ = 2⟨θ²⟩ =
+    4 ΔL_T/L0 (ΔL = ½∫θ²); for Δt → 0 it is the free diffusion Σ 2kT z_n² Δt/(L0 ζ⊥);
+    buckled modes (κz² + τ ≤ 0) are left out."""
+    from fenics_filament.theory.thermal import tangent_angle_step_rms
+
+    L0, kappa, tau, kT, zeta, n = 5.0, 0.0559, 1.0, 0.004045, 0.0126, 50
+    far = tangent_angle_step_rms(L0, kappa, tau, kT, zeta, 1e12, n)
+    assert far**2 == pytest.approx(4 * thermal_excess_length(L0, kappa, tau, kT, n_max=n) / L0)
+    dt = 1e-14
+    z = np.pi * np.arange(1, n + 1) / L0
+    small = np.sum(2 * kT * z**2 * dt / (L0 * zeta))
+    assert tangent_angle_step_rms(L0, kappa, tau, kT, zeta, dt, n) ** 2 == pytest.approx(small)
+    euler = kappa * (np.pi / L0) ** 2
+    buckled = tangent_angle_step_rms(L0, kappa, -2 * euler, kT, zeta, 1e12, n)
+    k = kappa * z[1:] ** 2 - 2 * euler  # n = 1 is buckled, n ≥ 2 stable
+    assert buckled**2 == pytest.approx(np.sum(2 * kT / (L0 * k)))

@@ -9,6 +9,7 @@ and after one silent failure later solves quietly give NaN in 0 iterations.
 
 import itertools
 
+import numpy as np
 from petsc4py import PETSc
 
 import dolfinx.fem.petsc
@@ -84,6 +85,34 @@ def convergence_test(params: Solver):
         return Reason.ITERATING
 
     return test
+
+
+class RotationLimit:
+    r"""Newton globalisation: shorten a Newton step that turns any rotation dof too far.
+
+    Registered as the line search's pre-check, it scales the whole Newton step
+    :math:`\delta w` by :math:`\min(1, \theta_{max}/\max_i|\delta\theta_i|)`
+    before it is applied. Near a converged state the steps are small and
+    nothing changes (quadratic convergence is kept); far from it, where the
+    linearisation of :math:`\cos\theta, \sin\theta` is meaningless
+    (a step of more than ~0.5 rad), the iterate walks towards the solution
+    instead of jumping to an arbitrary winding and diverging. Measured on a
+    1 µm filament at 100× room temperature (docs/stress.md): implicit Euler
+    from failure after six substep halvings to 300 of 300 steps.
+    :attr:`count` is the number of shortened steps (the runs report it).
+    """
+
+    def __init__(self, rotation_dofs: np.ndarray, max_step: float):
+        self.rotation_dofs = np.asarray(rotation_dofs, dtype=np.int32)
+        self.max_step = float(max_step)
+        self.count = 0
+
+    def __call__(self, x, y, *args) -> None:
+        step = y.array
+        largest = np.abs(step[self.rotation_dofs]).max(initial=0.0)
+        if largest > self.max_step:
+            step *= self.max_step / largest
+            self.count += 1
 
 
 def nonlinear_problem(F, w, bcs, params: Solver, name: str, J=None):

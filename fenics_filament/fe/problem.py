@@ -33,7 +33,7 @@ import ufl
 from dolfinx import default_scalar_type, fem
 
 from fenics_filament.fe.coupling import PotentialCoupling
-from fenics_filament.fe.newton import nonlinear_problem
+from fenics_filament.fe.newton import RotationLimit, nonlinear_problem
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.forms import overdamped
 from fenics_filament.io.scene import Solver
@@ -229,6 +229,8 @@ def newton_problem(
 ):
     """A SNES problem for ``F = 0`` with tangent ``J`` and every hook it needs.
 
+    - the rotation limit of a Newton step (:class:`fe.newton.RotationLimit`,
+      ``params.max_rotation_step``), as ``problem.rotation_limit``;
     - a lean residual callback (the same vector as dolfinx's, bit for bit, ~30 µs
       less per Newton iteration at 400 elements, docs/throughput.md);
     - the MIP section-force update when ``params.tangent == "mip"``;
@@ -236,6 +238,8 @@ def newton_problem(
     - ``monitor(snes, iteration, norm)`` as the SNES monitor, if given.
     """
     problem = nonlinear_problem(F, system.w, system.bcs, params, name, J=J)
+    problem.rotation_limit = RotationLimit(system.node_dofs[:, 2], params.max_rotation_step)
+    problem.solver.setLineSearchPreCheck(problem.rotation_limit)
     _attach_lean_residual(problem)
     if params.tangent == "mip":
         _attach_section_force_update(problem, system)

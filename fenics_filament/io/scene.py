@@ -19,6 +19,8 @@ from pathlib import Path
 from fenics_filament import validation as validate
 from fenics_filament.errors import SceneError
 from fenics_filament.potentials.parameters import PotentialParameters
+from fenics_filament.theory.thermal import tangent_angle_step_rms
+from fenics_filament.units import thermal_energy
 
 SUPPORT_TYPES = ("clamped", "pinned", "roller", "free")
 TANGENTS = ("mip", "consistent")
@@ -178,6 +180,7 @@ class Solver:
     load_increments: int = 1  # initial number of load increments (static)
     max_bisections: int = 12  # how often an increment may be halved
     max_substep_depth: int = 6  # dynamics: how often a failed time step may be bisected
+    max_rotation_step: float = 0.5  # rad: a Newton step turning any θ by more is shortened
 
 
 @dataclass(frozen=True)
@@ -383,6 +386,7 @@ def scene_from_mapping(data: dict) -> Scene:
             "load_increments": validate.positive_integer,
             "max_bisections": validate.non_negative_integer,
             "max_substep_depth": validate.non_negative_integer,
+            "max_rotation_step": validate.positive,
             "tangent": lambda v, k: validate.choice(v, k, TANGENTS),
         },
     )
@@ -425,6 +429,53 @@ def fixes_rigid_motion(left: Support, right: Support) -> bool:
     return right.type == "pinned" and left.type in ("pinned", "roller")
 
 
+#: Exact schemes: the largest rms tangent-angle change per step (rad,
+#: :func:`tangent_step` below) they are run at. Measured (docs/stress.md): Newton
+#: follows steps of 0.85 rad (1 µm filament at 100× room temperature, Δt = 10⁻⁴ s)
+#: and fails at 1.1 rad (Δt = 10⁻² s), with the rotation limit of every Newton step.
+MAX_TANGENT_STEP = 1.0
+#: What the guard's advice aims at (rad per step).
+ADVISED_TANGENT_STEP = 0.7
+
+
+def tangent_step(scene: Scene, dt: float | None = None) -> float:
+    """rms tangent-angle change per step of the exact dynamics (``theory.thermal``).
+
+    The linearised pinned filament's sine modes, the scene's κ, drag ζ⊥,
+    temperature and end tension (0 unless the right end is a roller), one
+    mode per element.
+    """
+    f = scene.filament
+    tension = scene.end_tension or 0.0
+    zeta_perp = drag_coefficients(scene.drag, scene.environment, f)[1]
+    return tangent_angle_step_rms(
+        f.length, f.bending_stiffness, tension, thermal_energy(scene.environment.temperature),
+        zeta_perp, scene.time.dt if dt is None else dt, f.elements,
+    )  # fmt: skip
+
+
+def _check_step_size(scene: Scene) -> None:
+    """Refuse an exact-at-any-Δt scheme whose steps turn the tangent beyond what Newton follows."""
+    if scene.is_static or scene.time.scheme == "implicit_euler":
+        return
+    if scene.environment.temperature <= 0:
+        return
+    turn = tangent_step(scene)
+    if turn <= MAX_TANGENT_STEP:
+        return
+    lo, hi = math.log(scene.time.dt) - 40.0, math.log(scene.time.dt)
+    for _ in range(60):  # the turn grows with dt: bisect for the advised one
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if tangent_step(scene, math.exp(mid)) < ADVISED_TANGENT_STEP else (lo, mid)
+    raise SceneError(
+        "time.dt",
+        f'with time.scheme = "{scene.time.scheme}" the tangent angle turns by ≈ {turn:.2f} rad '
+        f"rms per step at this temperature (exact dynamics of the linearised filament), beyond "
+        f"the {MAX_TANGENT_STEP} rad Newton can follow: lower time.dt to ≤ {math.exp(lo):.1e} s, "
+        'or use time.scheme = "implicit_euler" (it runs, but damps the fast modes: a biased ⟨ΔL⟩)',
+    )
+
+
 def _check_consistency(scene: Scene, tables: dict) -> None:
     """Checks that involve more than one section; nothing set may be silently ignored."""
     if scene.is_static:
@@ -453,6 +504,7 @@ def _check_consistency(scene: Scene, tables: dict) -> None:
             f"(got left={scene.supports.left.type}, right={scene.supports.right.type}); "
             "use clamped, or pinned with pinned/roller, or add a [time] section",
         )
+    _check_step_size(scene)
     if scene.potential is not None:
         f = scene.filament
         x0, y0 = f.origin

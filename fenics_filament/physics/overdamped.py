@@ -68,6 +68,7 @@ class StepStatistics:
     continued_solves: int = 0  # failed solves recovered by ramping the thermal loads
     max_depth: int = 0  # deepest bisection level reached
     max_iterations: int = 0  # most Newton iterations in one solve
+    limited_newton_steps: int = 0  # Newton steps shortened by solver.max_rotation_step
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -76,7 +77,7 @@ class StepStatistics:
 
     @classmethod
     def from_dict(cls, d: dict) -> "StepStatistics":
-        return cls(**{k: int(d[k]) for k in cls.counters()})
+        return cls(**{k: int(d.get(k, 0)) for k in cls.counters()})
 
     @classmethod
     def counters(cls) -> tuple[str, ...]:
@@ -247,10 +248,19 @@ class OverdampedStepper:
         self.dt.value = h
         self.set_thermal_load(dW, h)
         self.set_stiffness_noise(step, path)
-        iterations = solve_checked(self.problem)
+        iterations = self._newton()
         if not np.all(np.isfinite(self.system.w.x.array)):
             raise NewtonFailure(self.problem.solver.getOptionsPrefix(), 0, iterations, np.inf)
         return iterations
+
+    def _newton(self) -> int:
+        """One checked SNES solve; its shortened Newton steps are counted, failed or not."""
+        limit = self.problem.rotation_limit
+        before = limit.count
+        try:
+            return solve_checked(self.problem)
+        finally:
+            self.statistics.limited_newton_steps += limit.count - before
 
     def step(self, step: int) -> None:
         """Advance ``system.w`` by time step ``step``, with that step's own Wiener increment.
@@ -287,7 +297,7 @@ class OverdampedStepper:
         try:
             for k in range(1, stages + 1):
                 scale.value = k / stages
-                iterations += solve_checked(self.problem)
+                iterations += self._newton()
                 if not np.all(np.isfinite(w.x.array)):
                     raise NewtonFailure(self.problem.solver.getOptionsPrefix(), 0, 0, np.inf)
         finally:

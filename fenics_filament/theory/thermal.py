@@ -26,6 +26,7 @@ __all__ = [
     "thermal_mode_variance",
     "thermal_excess_length",
     "thermal_excess_length_long",
+    "tangent_angle_step_rms",
     "chain_gibbs_covariance",
     "chain_gibbs_mean_quadratic",
     "implicit_euler_mode_variances",
@@ -76,6 +77,32 @@ def thermal_excess_length_long(L0, kappa, tau, kT):
     paths; pinned ends give ``-T/(4 tau)`` (see :func:`thermal_excess_length`).
     """
     return kT * L0 / (4 * np.sqrt(kappa * tau))
+
+
+def tangent_angle_step_rms(L0, kappa, tau, kT, zeta_perp, dt, n_max):
+    r"""rms change of the tangent angle in one time step of the exact dynamics, rad.
+
+    For the linearised pinned filament each sine mode is an Ornstein–Uhlenbeck
+    process of rate :math:`\lambda_n = (\kappa z_n^4 + \tau z_n^2)/\zeta_\perp`
+    and variance :math:`\langle u_n^2\rangle` (first term of Eq. u-n-thermal), so
+    over a step :math:`\langle (\Delta u_n)^2\rangle = 2\langle u_n^2\rangle
+    (1 - e^{-\lambda_n\Delta t})`. With :math:`\theta = u'` averaged over s,
+
+    .. math:: \langle \Delta\theta^2\rangle = \sum_{n=1}^{n_{max}}
+       \frac{2 k_BT\,(1 - e^{-\lambda_n \Delta t})}{L_0(\kappa z_n^2 + \tau)} .
+
+    It is what any scheme exact at this Δt must resolve per step (implicit
+    Euler damps the fast modes and turns less). Modes with
+    :math:`\kappa z_n^2 + \tau \le 0` (buckled under compression) have no
+    thermal variance and are left out. ``n_max``: the modes the mesh carries
+    (its element count).
+    """
+    z = mode_wavenumber(np.arange(1, int(n_max) + 1), L0)
+    k = kappa * z**2 + tau
+    stable = k > 0
+    z, k = z[stable], k[stable]
+    rate = z**2 * k / zeta_perp
+    return float(np.sqrt(np.sum(2.0 * kT * -np.expm1(-rate * dt) / (L0 * k))))
 
 
 def chain_gibbs_covariance(K, kT):
