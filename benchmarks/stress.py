@@ -85,12 +85,21 @@ def toml_dumps(scene: dict) -> str:
     return "\n".join(lines)
 
 
+def relaxation_steps(dt, tension=1.0, length=5.0, kappa=0.0559, zeta=4e-3 * math.pi):
+    """(steps, burn_in): 40 and 5 slowest relaxation times 1/λ1 of the pinned filament,
+    λ1 = (κ z1⁴ + τ z1²)/ζ⊥, at least 2000 and 100 steps, at most 20 000."""
+    z = math.pi / length
+    rate = (kappa * z**4 + max(tension, 0.0) * z**2) / zeta
+    steps = min(max(2000, math.ceil(40 / (rate * dt))), 20_000)
+    return steps, min(max(100, math.ceil(5 / (rate * dt))), steps // 4)
+
+
 def stress_scene(
     *,
     scheme="implicit_euler_gibbs",
     dt=0.01,
-    steps=600,
-    burn_in=100,
+    steps=None,
+    burn_in=None,
     temperature=ROOM,
     tension=1.0,
     length=5.0,
@@ -101,7 +110,10 @@ def stress_scene(
     left=None,
     right=None,
 ):
-    """The stress filament: the paper's section (E, I), 5 µm, 50 elements, pinned–roller, τ = 1 pN."""
+    """The stress filament: the paper's section (E, I), 5 µm, 50 elements, pinned–roller,
+    τ = 1 pN, 293 K, Δt = 0.01 s; steps and burn-in from :func:`relaxation_steps`."""
+    if steps is None:
+        steps, burn_in = relaxation_steps(dt, tension, length)
     scene = {
         "filament": {"length": length, "elements": elements, "count": count, "spacing": 10.0},
         "supports": {
@@ -150,6 +162,20 @@ def energy_fine(scale=1.0):
     }
 
 
+def _advised_dt(scene: dict) -> float:
+    """The Δt the step-size guard names for ``scene`` (parsed from its message)."""
+    import re
+
+    from fenics_filament.errors import SceneError
+    from fenics_filament.io.scene import scene_from_mapping
+
+    try:
+        scene_from_mapping(scene)
+    except SceneError as exc:
+        return float(re.search(r"lower time.dt to ≤ ([0-9.e+-]+) s", str(exc)).group(1))
+    return scene["time"]["dt"]
+
+
 @dataclass
 class Case:
     group: str
@@ -191,13 +217,26 @@ def cases() -> list[Case]:
                     quick=(factor == 100 and length == 1.0),
                 )
             )
+            if factor == 100 and s != "implicit_euler":
+                # What the guard advises: the Δt at which the tangent turns 0.7 rad per step.
+                dt = _advised_dt(stress_scene(scheme=s, temperature=factor * ROOM, length=length))
+                out.append(
+                    Case(
+                        "temperature",
+                        f"{short}, {factor}× room T, L = {length:g} µm, advised Δt = {dt:.1e} s",
+                        stress_scene(
+                            scheme=s, temperature=factor * ROOM, length=length, dt=dt,
+                            steps=2000, burn_in=500,
+                        ),
+                    )
+                )  # fmt: skip
         # Elements per filament.
-        for n, steps in ((10, 600), (100, 600), (1000, 300), (5000, 100)):
+        for n, steps in ((10, 2000), (100, 2000), (1000, 600), (5000, 200)):
             out.append(
                 Case(
                     "elements",
                     f"{short}, {n} elements",
-                    stress_scene(scheme=s, elements=n, steps=steps, burn_in=min(100, steps // 3)),
+                    stress_scene(scheme=s, elements=n, steps=steps, burn_in=steps // 4),
                     quick=(n == 10 and s == SCHEMES[1]),
                 )
             )
@@ -207,7 +246,7 @@ def cases() -> list[Case]:
                 Case(
                     "potential",
                     f"{short}, exponential × {scale}",
-                    stress_scene(scheme=s, potential=exponential(scale), steps=300),
+                    stress_scene(scheme=s, potential=exponential(scale), steps=1000, burn_in=200),
                     expect="any" if scale == 100 else "finish",
                 )
             )
@@ -215,7 +254,7 @@ def cases() -> list[Case]:
             Case(
                 "potential",
                 f"{short}, energy-controlled, k_max = 25/ξ",
-                stress_scene(scheme=s, potential=energy_fine(), steps=300),
+                stress_scene(scheme=s, potential=energy_fine(), steps=1000, burn_in=200),
             )
         )
         # Large deflections: a cantilever under a tip load PL²/EI = 10 under noise; a
@@ -256,7 +295,14 @@ def cases() -> list[Case]:
         Case("soak", "IE-Gibbs, main job's filament, 10⁵ steps", kind="soak", timeout=3600.0)
     )
     out.append(Case("faults", "kill -9 of rank 1 of mpirun -n 2, then --resume", kind="kill"))
-    out.append(Case("faults", "disk full while writing (256 kB tmpfs)", kind="disk"))
+    out.append(
+        Case(
+            "faults",
+            "disk full while writing (256 kB tmpfs), then --resume elsewhere",
+            kind="disk",
+            expect="stop",
+        )
+    )
     return out
 
 
@@ -306,17 +352,15 @@ def _last_line(stderr: str) -> str:
 def _finite_outputs(out: Path) -> bool:
     import h5py
 
+    def finite(_name, obj) -> bool | None:
+        if isinstance(obj, h5py.Dataset) and obj.dtype.kind == "f":
+            if not np.all(np.isfinite(obj[()])):
+                return True  # a non-None value stops the visit
+        return None
+
     for h5 in out.rglob("*.h5"):
         with h5py.File(h5, "r") as f:
-            bad = []
-            f.visititems(
-                lambda _n, o: bad.append(1)
-                if isinstance(o, h5py.Dataset)
-                and o.dtype.kind == "f"
-                and not np.all(np.isfinite(o[()]))
-                else None
-            )
-            if bad:
+            if f.visititems(finite):
                 return False
     for js in out.rglob("*.json"):
         text = js.read_text()
@@ -333,10 +377,11 @@ def _dirichlet_holds(out: Path, scene: dict) -> bool | None:
     files = sorted((out / "xdmf").glob("system_*.h5"))
     if not files:
         return None
-    f = scene["filament"]
-    x0 = 0.0
-    ends = {x0: scene["supports"]["left"]["type"], x0 + f["length"]: None}
-    ends[x0 + f["length"]] = scene["supports"]["right"]["type"]
+    from fenics_filament.io.scene import scene_from_mapping
+
+    resolved = scene_from_mapping(scene)
+    x0, length = resolved.filament.origin[0], resolved.filament.length
+    ends = {x0: resolved.supports.left.type, x0 + length: resolved.supports.right.type}
     for path in files:
         with h5py.File(path, "r") as h:
             X = h["Mesh/mesh/geometry"][()]
@@ -596,6 +641,13 @@ def run_soak(case: Case, work: Path) -> dict:
         row["invariants"]["ΔL"] = _delta_l_check(summary)
         row["mean_dl"] = summary["excess_length"]["mean"]
         row["deviation"] = summary["theory"].get("deviation_in_stderr")
+        el, theory = summary["excess_length"], summary["theory"]
+        row["message"] = row["message"] or (
+            f"⟨ΔL⟩ = {el['mean']:.5f} ± {el['stderr']:.5f} µm against the chain's Gibbs "
+            f"{theory['chain_gibbs']:.5f} µm ({row['deviation']:+.1f} SE: the +1.3 % "
+            "frozen-constraint bias, docs/dynamics.md); peak RSS "
+            f"{rows[10_000]['rss']:.0f} MB (10⁴ steps), {big['rss']:.0f} MB (10⁵, resumed)"
+        )
     row["invariants"]["finite"] = _finite_outputs(big["out"])
     row["invariants"]["checkpoint"] = big["checkpoint"]
     row["rss_mb"] = {"1e4 steps": rows[10_000]["rss"], "1e5 steps (resumed part)": big["rss"]}
@@ -630,7 +682,12 @@ def run_kill(case: Case, work: Path) -> dict:
     base = [*launcher, "-n", "2", *CLI, "run", str(path), "--no-progress"]
     code_ref, err_ref, _, _ = _spawn([*base, "--out", str(ref)], case.timeout, ROOT, env)
     proc = subprocess.Popen(
-        [*base, "--out", str(out)], cwd=ROOT, env=env, stderr=subprocess.PIPE, text=True
+        [*base, "--out", str(out)],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
     )
     # Wait for the first checkpoints, then kill the rank-1 Python process.
     deadline = time.perf_counter() + case.timeout
@@ -640,15 +697,14 @@ def run_kill(case: Case, work: Path) -> dict:
     victims = _rank_pids(proc.pid, rank=1)
     for pid in victims:
         os.kill(pid, signal.SIGKILL)
-    _, killed_err = proc.communicate(timeout=case.timeout)
+    killed_err, _ = proc.communicate(timeout=case.timeout)
     code_res, err_res, _, _ = _spawn(
         [*base, "--out", str(out), "--resume"], case.timeout, ROOT, env
     )
     row = _row(case, wall=time.perf_counter() - start)
     row["finished"] = code_res == 0 and code_ref == 0 and bool(victims)
-    row["message"] = (
-        _last_line(killed_err) or "(mpirun reported the killed rank; no fenics-filament line)"
-    )
+    launcher_says = [ln.strip("= ").strip() for ln in killed_err.splitlines() if "EXIT" in ln]
+    row["message"] = _last_line(killed_err) or ("mpirun: " + "; ".join(launcher_says))
     if code_res == 0 and code_ref == 0:
         a = json.loads((ref / "summary.json").read_text())
         b = json.loads((out / "summary.json").read_text())
@@ -717,9 +773,22 @@ def run_disk(case: Case, work: Path) -> dict:
         row = _row(case, finished=code == 0, wall=wall, message=_last_line(stderr))
         row["exit_code"] = code
         row["invariants"]["checkpoint"] = _checkpoints_readable(out)
+        row["invariants"]["no partial file"] = not list(out.rglob("*.tmp.npz"))
         row["invariants"]["one line"] = "Traceback" not in stderr
+        # Free space: move what was written to a disk with room, and continue there.
+        moved = work / "moved"
+        shutil.rmtree(moved, ignore_errors=True)
+        shutil.copytree(out, moved)
     finally:
         subprocess.run(["umount", str(mount)], capture_output=True)
+    code, stderr, wall, _ = _spawn(
+        [*CLI, "run", str(path), "--out", str(moved), "--resume", "--no-progress"],
+        case.timeout,
+        ROOT,
+        env,
+    )
+    row["invariants"]["resumed"] = code == 0
+    row["wall"] += wall
     return row
 
 
@@ -733,6 +802,7 @@ RUNNERS = {
 
 
 def run_case(case: Case, work: Path) -> dict:
+    shutil.rmtree(work, ignore_errors=True)  # nothing of an earlier run is read as this one's
     try:
         return RUNNERS[case.kind](case, work)
     except Exception as exc:  # noqa: BLE001  (a broken case is a row, not a crash)
@@ -744,6 +814,13 @@ def verdict(row: dict) -> bool:
     broken = any(v is False for v in row["invariants"].values())
     if row["expect"] == "refuse":
         return (not row["finished"]) and row.get("exit_code") == 2 and not broken
+    if row["expect"] == "stop":  # a clean stop: one line, exit code 1, nothing broken
+        return (
+            not row["finished"]
+            and row.get("exit_code") == 1
+            and row["message"].startswith("fenics-filament:")
+            and not broken
+        )
     if row["expect"] == "any":
         return not broken and (row["finished"] or bool(row["message"]))
     if row["message"].startswith("(skipped"):
@@ -773,9 +850,7 @@ def markdown(rows: list[dict]) -> str:
             if r["its_mean"] is not None
             else "—"
         )
-        refined = (
-            f"{r['refined']} ({r['depth']})" if r["refined"] is not None else "—"
-        )
+        refined = f"{r['refined']} ({r['depth']})" if r["refined"] is not None else "—"
         finished = "yes" if r["finished"] else ("refused" if r.get("exit_code") == 2 else "no")
         if not verdict(r):
             finished += " **!**"
@@ -831,6 +906,10 @@ def main(argv=None) -> int:
         print(f"[rank {rank}] {case.group}: {case.name}: "
               f"{'ok' if verdict(row) else 'UNEXPECTED'} ({row['wall'] or 0:.1f} s)",
               flush=True)  # fmt: skip
+    if comm is not None and size > 1:
+        done = comm.Ibarrier()  # wait without spinning: the other ranks' cases need the cores
+        while not done.Test():
+            time.sleep(0.5)
     gathered = comm.gather(mine, root=0) if comm is not None and size > 1 else [mine]
     if not args.out and rank == 0:
         shutil.rmtree(root, ignore_errors=True)

@@ -17,6 +17,7 @@ the traceback of an unexpected error instead.
 """
 
 import argparse
+import errno
 import os
 import signal
 import sys
@@ -30,6 +31,8 @@ EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 #: Environment variable: set to 1 to re-raise unexpected errors (with their traceback).
 DEBUG_ENV = "FENICS_FILAMENT_DEBUG"
+#: Write errors that mean "no room": the disk or the quota is full, or a file-size limit.
+DISK_FULL = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -158,14 +161,29 @@ def main(argv=None) -> int:
     except SceneError as exc:
         _error(str(exc))
         return EXIT_USAGE
-    except Exception as exc:  # noqa: BLE001  (one line, never a traceback)
-        if os.environ.get(DEBUG_ENV, "") not in ("", "0"):
-            raise
+    except OSError as exc:
+        if exc.errno not in DISK_FULL or os.environ.get(DEBUG_ENV, "") not in ("", "0"):
+            return _unexpected(exc)
+        where = getattr(args, "out", None)
         _error(
-            f"unexpected error: {type(exc).__name__}: {exc} "
-            f"(set {DEBUG_ENV}=1 to see the traceback)"
+            f"the disk is full ({os.strerror(exc.errno)}) while writing "
+            f"{exc.filename or 'the results'}; what was written before is kept"
+            + (f" in {where}" if where else "")
+            + ": free space, or choose another --out, and continue with --resume"
         )
         return EXIT_FAILED
+    except Exception as exc:  # noqa: BLE001  (one line, never a traceback)
+        return _unexpected(exc)
+
+
+def _unexpected(exc: Exception) -> int:
+    """One line for an error nobody foresaw (``FENICS_FILAMENT_DEBUG=1``: the traceback)."""
+    if os.environ.get(DEBUG_ENV, "") not in ("", "0"):
+        raise exc
+    _error(
+        f"unexpected error: {type(exc).__name__}: {exc} (set {DEBUG_ENV}=1 to see the traceback)"
+    )
+    return EXIT_FAILED
 
 
 def _load(args):

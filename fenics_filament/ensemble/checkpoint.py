@@ -132,9 +132,22 @@ def check_resumable(scene: Scene, out: Path) -> None:
 
 
 def save_checkpoint(path: Path, snap: Snapshot, k: int, scene: Scene) -> None:
-    """Write the checkpoint of system ``k`` atomically: a temporary file, fsync'd, renamed."""
+    """Write the checkpoint of system ``k`` atomically: a temporary file, fsync'd, renamed.
+
+    If the write fails (a full disk), the partial temporary file is removed and
+    the previous checkpoint is left as it was.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.stem + ".tmp.npz")
+    try:
+        _write_checkpoint(tmp, snap, k, scene)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    os.replace(tmp, path)
+
+
+def _write_checkpoint(tmp: Path, snap: Snapshot, k: int, scene: Scene) -> None:
     stats = snap.statistics.to_dict()
     with open(tmp, "wb") as f:
         np.savez(
@@ -149,7 +162,6 @@ def save_checkpoint(path: Path, snap: Snapshot, k: int, scene: Scene) -> None:
         )
         f.flush()
         os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 def load_checkpoint(path: Path) -> Snapshot:

@@ -9,10 +9,10 @@ and after one silent failure later solves quietly give NaN in 0 iterations.
 
 import itertools
 
-import numpy as np
 from petsc4py import PETSc
 
 import dolfinx.fem.petsc
+import numpy as np
 
 from fenics_filament.io.scene import Solver
 

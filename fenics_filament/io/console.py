@@ -119,6 +119,9 @@ def _brownian(summary: dict) -> list[str]:
             )
     else:
         lines.append(f"  theory: {theory.get('note') or theory.get('error') or 'none'}")
+    newton = _newton_line(summary.get("newton") or {})
+    if newton:
+        lines.append(newton)
     bad = el.get("filaments_without_plateau", 0)
     if bad:
         steps = steps_for_plateau(summary.get("filaments", []), el.get("averaged_steps", 0))
@@ -136,6 +139,30 @@ def _brownian(summary: dict) -> list[str]:
             f"unreliable (the error bar too small){more}"
         )
     return lines
+
+
+def _newton_line(newton: dict) -> str:
+    """What Newton needed: iterations per step, and every step it did not take as asked."""
+    if not newton.get("steps"):
+        return ""
+    parts = [f"{newton.get('iterations_per_step', 0):.1f} iterations per step"]
+    refined = newton.get("refined_steps", 0)
+    if refined:
+        how = [f"{newton.get('continued_solves', 0)} solves with the thermal loads ramped in"]
+        if newton.get("max_depth", 0):
+            how.append(f"substeps down to 1/2^{newton['max_depth']} of the step")
+        parts.append(
+            f"{refined} of {newton['steps']} steps solved again (newton.refined_steps: "
+            + ", ".join(how)
+            + ")"
+        )
+    limited = newton.get("limited_newton_steps", 0)
+    if limited:
+        parts.append(
+            f"{limited} Newton steps shortened to solver.max_rotation_step "
+            "(newton.limited_newton_steps; the solution is the same)"
+        )
+    return "  newton: " + "; ".join(parts)
 
 
 def _athermal(summary: dict) -> list[str]:

@@ -466,7 +466,8 @@ def _check_step_size(scene: Scene) -> None:
     lo, hi = math.log(scene.time.dt) - 40.0, math.log(scene.time.dt)
     for _ in range(60):  # the turn grows with dt: bisect for the advised one
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if tangent_step(scene, math.exp(mid)) < ADVISED_TANGENT_STEP else (lo, mid)
+        below = tangent_step(scene, math.exp(mid)) < ADVISED_TANGENT_STEP
+        lo, hi = (mid, hi) if below else (lo, mid)
     raise SceneError(
         "time.dt",
         f'with time.scheme = "{scene.time.scheme}" the tangent angle turns by ≈ {turn:.2f} rad '
