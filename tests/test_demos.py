@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -14,6 +15,17 @@ DEMOS = {
     "athermal_ensemble.py": ["--systems", "4"],
     "brownian_filament.py": [],
     "elastica.py": ["--elements", "40"],
+    "excess_length_vs_tension.py": [
+        *("--tensions", "1", "10", "--systems", "2", "--steps", "250", "--elements", "60"),
+        *("--grid", "4"),
+    ],
+    "force_controlled_thermal.py": [
+        *("--sets", "b", "--systems", "2", "--steps", "300", "--burn-in", "100"),
+    ],
+    "mode_statistics.py": [
+        *("--tensions", "5", "--systems", "2", "--steps", "120", "--every", "10"),
+        *("--elements", "60", "--modes", "20"),
+    ],
     "theory_figures.py": [],
 }
 
@@ -41,3 +53,70 @@ def test_demo_runs(demo, ranks, tmp_path):
 
 def test_every_demo_is_listed():
     assert {p.name for p in (ROOT / "demos").glob("*.py")} == set(DEMOS)
+
+
+def test_excess_length_at_strong_tension_is_the_exact_sum(tmp_path):
+    """demos/excess_length_vs_tension.py at τ = 5 pN, 4 realisations × 5 filaments of the
+    exponential potential: ⟨ΔL⟩ (with the unresolved modes) within 4 SE of the
+    strong-tension theory (thermal + the exact linear-response disorder sum of the sampled
+    ensemble; SE from the 4 system means, 3 dof), and the disorder part is resolved (the
+    thermal part alone is > 4 SE away). The paper's implicit Euler at the same Δt fails the
+    same test: its bias (~0.6 of ΔL) is measured at > 4 SE — the test has the power to fail."""
+    sys.path.insert(0, str(ROOT / "demos"))
+    try:
+        import excess_length_vs_tension as demo
+    finally:
+        sys.path.pop(0)
+    args = ["--tensions", "5", "--systems", "4", "--steps", "400", "--elements", "100"]
+    rows, report = demo.main([*args, "--compare", "--grid", "3", "--out", str(tmp_path)])
+    by = {r["scheme"]: r for r in rows}
+    gibbs, euler = by["implicit_euler_gibbs"], by["implicit_euler"]
+    assert gibbs["systems"] == 4 and gibbs["filaments"] == 20
+    dl, se = gibbs["mean_with_unresolved_modes"], gibbs["stderr"]
+    assert abs(dl - gibbs["strong_tension"]) < 4 * se, (dl, se, gibbs["strong_tension"])
+    assert dl - gibbs["thermal_continuum"] > 4 * se  # the disorder part is seen
+    assert abs(euler["mean_with_unresolved_modes"] - euler["strong_tension"]) > 4 * euler["stderr"]
+    assert report["implicit_euler_bias"][0]["ratio"] < 0.8
+    assert (tmp_path / "excess_length_vs_tension.csv").is_file()
+
+
+def test_common_random_numbers_separate_the_disorder_part(tmp_path):
+    """demos/force_controlled_thermal.py, set (b) (τ = 0, κ = 0.0125 pN·µm², 293 K), 6
+    realisations: the paired estimate of the disorder part (same thermal noise with and
+    without the potential) is within 4 of its SE of the exact sum for the sampled ensemble
+    (linear response: independent of the thermal part), and pairing removes at least 99 %
+    of the error of the unpaired estimate of the same runs (thermal ΔL 0.67 µm against a
+    disorder part of 6·10⁻⁶ µm)."""
+    sys.path.insert(0, str(ROOT / "demos"))
+    try:
+        import force_controlled_thermal as demo
+    finally:
+        sys.path.pop(0)
+    args = ["--sets", "b", "--systems", "6", "--steps", "1500", "--burn-in", "500"]
+    (row,) = demo.main([*args, "--out", str(tmp_path)])
+    assert row["systems"] == 6 and 0.5 < row["thermal_excess_length"] < 0.9
+    assert abs(row["paired"] - row["exact_sum"]) < 4 * row["paired_stderr"], row
+    assert row["paired_stderr"] < 0.01 * row["unpaired_stderr"], row
+
+
+def test_long_modes_are_pinned_short_modes_free(tmp_path):
+    """demos/mode_statistics.py at τ = 5 pN, 3 realisations × 5 filaments: the bending
+    energy stored in modes 10–30 (free) is within 4 SE of equipartition plus the exact
+    linear-response disorder part (the modes pooled: SE = √Σ SE_n², each SE_n from the 3
+    system means); the two longest modes store > 4 SE more than equipartition (pinned by
+    the potential); the measured tangent correlation at Δ = 0 is within 4 SE of the mode
+    sum."""
+    sys.path.insert(0, str(ROOT / "demos"))
+    try:
+        import mode_statistics as demo
+    finally:
+        sys.path.pop(0)
+    args = ["--tensions", "5", "--systems", "3", "--steps", "400", "--every", "5"]
+    (r,) = demo.main([*args, "--elements", "100", "--modes", "40", "--out", str(tmp_path)])
+    E, se = np.array(r["E_bend"]), np.array(r["E_bend_stderr"])
+    theory = np.array(r["E_thermal"]) + np.array(r["E_disorder"])
+    free = slice(9, 30)
+    pooled_se = np.sqrt(np.sum(se[free] ** 2))
+    assert abs(E[free].sum() - theory[free].sum()) < 4 * pooled_se, E[free] / theory[free]
+    assert np.all(E[:2] - np.array(r["E_thermal"])[:2] > 4 * se[:2])
+    assert abs(r["G"][0] - r["G_theory"][0]) < 4 * r["G_stderr"][0]

@@ -54,8 +54,15 @@ def write_field_xdmf(field, path: str | Path, resolution=None) -> None:
     single_collection_xdmf(path)
 
 
-def plot_field(field, lines, path: str | Path, reference=None, title: str = "") -> float:
-    """PNG: heat map and contours of V, deformed centrelines (magnified). Returns the factor."""
+def plot_field(
+    field, lines, path: str | Path, reference=None, title: str = "", forces: bool = True
+) -> float:
+    """PNG: heat map and contours of V, deformed centrelines (magnified). Returns the factor.
+
+    ``forces``: arrows of the pinning force per length −∇V at (every few of) the
+    filaments' nodes, where the potential acts on the deformed filament (the paper's
+    Fig. sim_snapshot).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,13 +75,28 @@ def plot_field(field, lines, path: str | Path, reference=None, title: str = "") 
     fig, ax = plt.subplots(figsize=(7, 7 * min(max(ly / lx, 0.3), 3.0)))
     image = ax.pcolormesh(grid.x, grid.y, grid.value.T, shading="auto", cmap="viridis")
     ax.contour(grid.x, grid.y, grid.value.T, levels=12, colors="w", linewidths=0.5)
-    fig.colorbar(image, ax=ax, label="V [pN]")
+    fig.colorbar(image, ax=ax, label="V [pN]", shrink=min(1.0, 1.2 * lx / ly))
     deflection = max((np.max(np.abs(line[:, 1] - line[0, 1])) for line in lines), default=0.0)
     factor = 0.05 * ly / deflection if deflection > 0 else 1.0
     for i, line in enumerate(lines):
         ref = line if reference is None else reference[i]
         shown = ref + factor * (line - ref)
         ax.plot(shown[:, 0], shown[:, 1], "r-", lw=1.5, label="filament" if i == 0 else None)
+    if forces and lines:
+        nodes = np.concatenate([line[:: max(1, len(line) // 40)] for line in lines])
+        _, gradient, _ = field.evaluate(nodes)
+        force = -np.asarray(gradient)
+        scale = np.max(np.linalg.norm(force, axis=1))
+        if scale > 0:
+            starts = nodes.copy()
+            if reference is not None:  # draw them at the magnified positions shown
+                ref = np.concatenate([r[:: max(1, len(r) // 40)] for r in reference])
+                starts = ref + factor * (nodes - ref)
+            ax.quiver(
+                starts[:, 0], starts[:, 1], force[:, 0], force[:, 1], color="orange",
+                angles="xy", scale_units="xy", scale=scale / (0.04 * ly), width=0.003,
+                label=f"pinning force −∇V (max {scale:.2g} pN/µm)",
+            )  # fmt: skip
     ax.plot([], [], " ", label=f"displacement × {factor:.3g}")
     ax.set_xlabel("x [µm]")
     ax.set_ylabel("y [µm]")

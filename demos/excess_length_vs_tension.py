@@ -1,0 +1,306 @@
+# # Excess length against tension in the quenched potential (paper Fig. fig:arclength)
+#
+# The paper's main experiment (section VI.C.1): the paper's filament (L0 = 20 µm,
+# ℓ_P ≈ 14 µm, 400 elements) in water at 293 K, pinned left, pulled by a tension τ
+# at the right roller, in the potential with exponential suppression of high
+# wavenumbers (Eq. Exponential-suppression: V0 = 0.175 pN, ξ = 1.6 µm, 43 × 72 =
+# 3096 Fourier modes), five filaments per system far apart in y (10 µm ≫ ξ).
+# For each τ the mean excess length ΔL over the systems (independent realisations
+# of the potential) is set beside three theories, none fitted:
+#
+# - the **thermal part alone**, ΔL_T = Σ_n k_BT / (2(κ z_n² + τ)) (continuum,
+#   Eq. u-n-thermal);
+# - the **strong-tension sum**: ΔL_T plus the exact linear-response disorder part
+#   of the sampled ensemble, Σ_n (L0/4) z_n² [f_n²] / (κ z_n⁴ + τ z_n²)²
+#   (`theory.ensemble`, the box and cut-off of the run; valid while the filament
+#   does not follow the valleys);
+# - the **valley approximation** at weak tension (section III B, energy-controlled
+#   valleys with the potential's V0 and ξ as they are: the paper instead "freely
+#   adjusted the curvature and correlation length of the valley to obtain the fit").
+#
+# The simulated means, ⟨−u_x(L0)⟩, lose the elastic stretch of the end load and gain
+# the equilibrium ΔL of the bending modes the 400-element mesh does not carry
+# (`mean_with_unresolved_modes`), so that they compare with the inextensible
+# continuum theories. Two power laws ΔL − c ∝ τ^a are fitted, one
+# per regime. With ``--compare`` the paper's own scheme (implicit Euler at the same
+# Δt) runs at three tensions: its bias, measured, is in the table.
+#
+#     .venv/bin/python demos/excess_length_vs_tension.py              # quick: ~8 min, 2 cores
+#     .venv/bin/mpirun -n 2 .venv/bin/python demos/excess_length_vs_tension.py
+#     .venv/bin/mpirun -n 8 .venv/bin/python demos/excess_length_vs_tension.py --full
+#
+# ``--full`` is the paper's experiment: 10 tensions from 10⁻² to 50 pN, 70 systems
+# of 5 filaments, 5·10⁴ steps each (≈ 1.7·10⁸ filament-steps: a cluster job).
+# Writes ``excess_length_vs_tension.csv``, ``excess_length_vs_tension.png`` and,
+# per tension, the run's folder (summary.json, time series, XDMF final states).
+
+import argparse
+import csv
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import dolfinx_solver  # noqa: F401  (before dolfinx)
+from mpi4py import MPI
+
+import numpy as np
+
+from fenics_filament import theory
+from fenics_filament.analysis.fits import power_law_fit
+from fenics_filament.analysis.references import athermal_reference, thermal_reference
+from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.units import thermal_energy
+
+QUICK = {"tensions": [0.01, 0.03, 0.1, 1.0, 5.0, 50.0], "systems": 2, "steps": 1200}
+FULL = {
+    "tensions": [0.01, 0.02, 0.05, 0.1, 0.3, 1.0, 3.0, 10.0, 20.0, 50.0],
+    "systems": 70,
+    "steps": 50_000,
+}
+
+
+def arguments(argv=None):
+    parser = argparse.ArgumentParser(description="ΔL against tension (paper Fig. arclength)")
+    parser.add_argument("--full", action="store_true", help="the paper's sizes")
+    parser.add_argument("--tensions", type=float, nargs="+", help="τ values [pN]")
+    parser.add_argument("--systems", type=int, help="systems (potential realisations) per τ")
+    parser.add_argument("--steps", type=int, help="time steps per system")
+    parser.add_argument("--elements", type=int, default=400)
+    parser.add_argument("--scheme", default="implicit_euler_gibbs")
+    parser.add_argument(
+        "--compare", action="store_true", help="also run implicit Euler at three tensions"
+    )
+    parser.add_argument("--grid", type=int, default=25, help="tensions of the theory curves")
+    parser.add_argument(
+        "--replot", action="store_true", help="no runs: read the runs' summaries in --out"
+    )
+    parser.add_argument("--out", default="results/excess_length_vs_tension")
+    args = parser.parse_args(argv)
+    sizes = FULL if args.full else QUICK
+    for key in ("tensions", "systems", "steps"):
+        if getattr(args, key) is None:
+            setattr(args, key, sizes[key])
+    return args
+
+
+# ## The scene
+# One scene per tension; only the roller force changes. The sine box covers the five
+# filament lines with margins; the Hermite tables of the field are built once per
+# realisation and meet 1e-6 in ∇V (docs/field_evaluation.md).
+
+
+def scene_for(tension, args, scheme):
+    steps = args.steps
+    return scene_from_mapping(
+        {
+            "filament": {"length": 20.0, "elements": args.elements, "count": 5, "spacing": 10.0},
+            "supports": {
+                "left": {"type": "pinned"},
+                "right": {"type": "roller", "force": [tension, 0.0]},
+            },
+            "potential": {
+                "kind": "exponential",
+                "amplitude": 0.175,
+                "correlation_length": 1.6,
+                "box": [24.0, 50.0],
+                "modes": [43, 72],
+                "origin": [-2.0, -5.0],
+                "seed": 11,
+                "evaluation": "hermite_table",
+            },
+            "time": {
+                "dt": 0.01,
+                "steps": steps,
+                "burn_in": min(max(200, steps // 10), steps // 2),
+                "scheme": scheme,
+            },
+            "solver": {"rtol": 1e-6},
+            "ensemble": {"systems": args.systems, "seed": 5},
+            "output": {"xdmf": True},
+        }
+    )
+
+
+# ## The theories, per tension (rank 0)
+
+
+def theories(scene) -> dict:
+    f, p = scene.filament, scene.potential
+    L0, kappa, tau = f.length, f.bending_stiffness, scene.end_tension
+    kT = thermal_energy(scene.environment.temperature)
+    thermal = theory.thermal_excess_length(L0, kappa, tau, kT)
+    disorder = athermal_reference(scene)["mean_excess_length"]
+    return {
+        "thermal_continuum": thermal,
+        "disorder_linear_response": disorder,
+        "strong_tension": thermal + disorder,
+        "valley": float(
+            theory.excess_length_semiflexible(L0, kappa, tau, p.amplitude, p.correlation_length, kT)
+        ),
+    }
+
+
+def simulated(summary, scene) -> dict:
+    """The measured ⟨ΔL⟩ = ⟨−u_x(L0)⟩, and the same made comparable with the
+    inextensible continuum: minus the elastic stretch of the static state of the end
+    load (τL0/EA, 0.004 µm at 50 pN), plus the equilibrium ΔL of the bending modes
+    n > N the mesh does not carry, at V0 = 0 (their pinning is negligible:
+    κ z_{N+1}⁴ ≫ the potential's curvature)."""
+    el = summary["excess_length"]
+    free = thermal_reference(dataclasses.replace(scene, potential=None))
+    correction = free["continuum"] - free["chain_gibbs"] - free["static"]
+    return {
+        "mean": el["mean"],
+        "stderr": el["stderr"],
+        "static_stretch": -free["static"],
+        "mean_with_unresolved_modes": el["mean"] + correction,
+        "systems": summary["scene"]["ensemble"]["systems"],
+        "filaments": el["filaments"],
+        "wall_time": summary["wall_time"],
+    }
+
+
+def main(argv=None):
+    args = arguments(argv)
+    comm = MPI.COMM_WORLD
+    out = Path(args.out)
+    rows = []
+    runs = [(tau, args.scheme) for tau in args.tensions]
+    if args.compare:
+        picks = sorted(
+            {args.tensions[0], args.tensions[len(args.tensions) // 2], args.tensions[-1]}
+        )
+        runs += [(tau, "implicit_euler") for tau in picks]
+    start = time.perf_counter()
+    for tau, scheme in runs:
+        scene = scene_for(tau, args, scheme)
+        folder = out / f"{scheme}_tau_{tau:g}"
+        if args.replot:
+            summary = json.loads((folder / "summary.json").read_text()) if comm.rank == 0 else None
+        else:
+            summary = run_scene(scene, folder, comm, overwrite=True)
+        if comm.rank == 0:
+            row = {"tension": tau, "scheme": scheme, **simulated(summary, scene), **theories(scene)}
+            rows.append(row)
+            print(
+                f"τ = {tau:g} pN ({scheme}): ΔL = {row['mean_with_unresolved_modes']:.4g} ± "
+                f"{row['stderr']:.2g} µm; thermal {row['thermal_continuum']:.4g}, strong-tension "
+                f"{row['strong_tension']:.4g}, valley {row['valley']:.4g} µm",
+                flush=True,
+            )
+    if comm.rank != 0:
+        return None
+    report = analyse(rows, args)
+    report["wall_time"] = time.perf_counter() - start
+    grid = np.geomspace(min(args.tensions) / 2, max(args.tensions) * 2, args.grid)
+    curves = [theories(scene_for(t, args, args.scheme)) for t in grid]
+    report["theory_curves"] = {"tension": grid.tolist()} | {
+        k: [c[k] for c in curves] for k in curves[0]
+    }
+    write(rows, report, out)
+    return rows, report
+
+
+# ## Two regimes, two power laws
+# Each regime is fitted as a plain power law ΔL ∝ τ^a on its own tensions
+# (weak: τ ≤ 0.1 pN, strong: τ ≥ 1 pN), by weighted least squares on the log–log
+# scale; the exponents carry their standard errors (scaled by the reduced χ² when it
+# exceeds 1). The paper's "+ const" of the weak regime is not fitted: with three to
+# four points per regime it is not determined.
+
+
+def analyse(rows, args) -> dict:
+    main_rows = [r for r in rows if r["scheme"] == args.scheme]
+    report = {"scheme": args.scheme, "fits": {}}
+    for name, select in (("weak", lambda t: t <= 0.1), ("strong", lambda t: t >= 1.0)):
+        chosen = [r for r in main_rows if select(r["tension"])]
+        if len(chosen) >= 3:
+            report["fits"][name] = power_law_fit(
+                [r["tension"] for r in chosen],
+                [r["mean_with_unresolved_modes"] for r in chosen],
+                [r["stderr"] for r in chosen],
+            )
+            report["fits"][name]["tensions"] = [r["tension"] for r in chosen]
+    # The paper's scheme beside the exact-at-any-Δt one, at the same tensions.
+    by = {(r["tension"], r["scheme"]): r for r in rows}
+    report["implicit_euler_bias"] = [
+        {
+            "tension": tau,
+            "ratio": by[(tau, "implicit_euler")]["mean_with_unresolved_modes"]
+            / by[(tau, args.scheme)]["mean_with_unresolved_modes"],
+            "difference_in_stderr": (
+                by[(tau, "implicit_euler")]["mean"] - by[(tau, args.scheme)]["mean"]
+            )
+            / np.hypot(by[(tau, "implicit_euler")]["stderr"], by[(tau, args.scheme)]["stderr"]),
+        }
+        for (tau, scheme) in by
+        if scheme == "implicit_euler" and (tau, args.scheme) in by
+    ]
+    return report
+
+
+def write(rows, report, out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "excess_length_vs_tension.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    (out / "excess_length_vs_tension.json").write_text(json.dumps(report, indent=1))
+    plot(rows, report, out / "excess_length_vs_tension.png")
+    for name in ("csv", "json", "png"):
+        print(f"wrote {out / f'excess_length_vs_tension.{name}'}")
+
+
+def plot(rows, report, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    main_rows = [r for r in rows if r["scheme"] == report["scheme"]]
+    tau = np.array([r["tension"] for r in main_rows])
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    curves = report["theory_curves"]
+    for name, label, style in (
+        ("thermal_continuum", "thermal part alone", "k:"),
+        ("strong_tension", "strong tension: thermal + exact disorder sum", "C1-"),
+        ("valley", "valley approximation (V0, ξ as set)", "C2--"),
+    ):
+        ax.plot(curves["tension"], curves[name], style, label=label)
+    ax.errorbar(
+        tau,
+        [r["mean_with_unresolved_modes"] for r in main_rows],
+        yerr=[r["stderr"] for r in main_rows],
+        fmt="o",
+        color="C0",
+        label=f"simulation ({report['scheme']})",
+    )
+    ie = [r for r in rows if r["scheme"] == "implicit_euler"]
+    if ie:
+        ax.errorbar(
+            [r["tension"] for r in ie],
+            [r["mean_with_unresolved_modes"] for r in ie],
+            yerr=[r["stderr"] for r in ie],
+            fmt="s",
+            mfc="none",
+            color="C3",
+            label="implicit Euler (the paper's scheme), same Δt",
+        )
+    ax.set(xscale="log", yscale="log", xlabel="tension τ [pN]", ylabel="excess length ΔL [µm]")
+    values = [r["mean_with_unresolved_modes"] for r in rows] + list(curves["thermal_continuum"])
+    ax.set_ylim(0.5 * min(values), 5 * max(values))  # the strong-tension sum diverges at τ → 0
+    fits = ", ".join(
+        f"{k}: a = {v['exponent']:.2f} ± {v['exponent_stderr']:.2f}"
+        for k, v in report["fits"].items()
+    )
+    ax.set_title(f"paper's filament, exponential potential; power laws {fits}", fontsize=8)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()

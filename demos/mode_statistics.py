@@ -1,0 +1,253 @@
+# # Stored energy per mode and tangent correlations (paper Figs. fig:pinning, fig:freedom)
+#
+# The paper's section IV A splits the filament's undulations into sine modes
+# u_n (z_n = nπ/L0) and asks how much bending energy each stores,
+# E_n^bend = (L0/4) κ z_n⁴ ⟨u_n²⟩ (Eq. mode-storage): the long modes are
+# *pinned* by the potential (their energy set by the disorder), the short ones
+# *free* (k_BT/2 each, equipartition), with a transition at q* where the two
+# parts are equal. The tangent correlation G(x1, x2) = ⟨y'(x1) y'(x2)⟩ follows
+# from the same modes (Eqs. nonthermal-persistence-length, -2).
+#
+# Here: the paper's filament (L0 = 20 µm, 400 elements, 293 K, Δt = 0.01 s) in
+# the paper's exponential potential (V0 = 0.175 pN, ξ = 1.6 µm, 3096 modes), five
+# filaments per system, at a weak and a strong tension; shapes written every 10
+# steps (XDMF) and read back. The theory beside each measurement is exact in
+# linear response for the sampled ensemble, nothing fitted:
+#
+#     ⟨u_n²⟩ = 2k_BT / (L0 (κ z_n⁴ + τ z_n²))  +  [f_n²] / (κ z_n⁴ + τ z_n²)²,
+#
+# the thermal part (Eq. u-n-thermal) and the disorder part with the exact force
+# spectrum [f_n²] of the potential on the filament lines (`theory.ensemble`). At
+# weak tension linear response fails for the longest modes (the filament follows
+# the valleys); the paper's nonthermal persistence length (Eq. -2, valley
+# frequencies with k~ = V0/ξ²) is shown there for comparison.
+#
+#     .venv/bin/python demos/mode_statistics.py                    # quick: ~5 min, 2 cores
+#     .venv/bin/mpirun -n 2 .venv/bin/python demos/mode_statistics.py
+#
+# Writes ``mode_statistics.csv`` / ``.json`` / ``.png`` and the runs' folders.
+
+import argparse
+import csv
+import json
+from pathlib import Path
+
+import dolfinx_solver  # noqa: F401  (before dolfinx)
+from mpi4py import MPI
+
+import numpy as np
+
+from fenics_filament import theory
+from fenics_filament.analysis import shapes
+from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.theory import ensemble as theory_ensemble
+from fenics_filament.units import thermal_energy
+
+
+def arguments(argv=None):
+    parser = argparse.ArgumentParser(description="stored energy per mode, tangent correlations")
+    parser.add_argument("--tensions", type=float, nargs="+", default=[0.1, 5.0])
+    parser.add_argument("--systems", type=int, default=2)
+    parser.add_argument("--steps", type=int, default=1200)
+    parser.add_argument("--every", type=int, default=10, help="shape snapshots every k steps")
+    parser.add_argument("--elements", type=int, default=400)
+    parser.add_argument("--modes", type=int, default=80, help="sine modes analysed")
+    parser.add_argument("--scheme", default="implicit_euler_gibbs")
+    parser.add_argument("--out", default="results/mode_statistics")
+    return parser.parse_args(argv)
+
+
+def scene_for(tension, args):
+    return scene_from_mapping(
+        {
+            "filament": {"length": 20.0, "elements": args.elements, "count": 5, "spacing": 10.0},
+            "supports": {"right": {"type": "roller", "force": [tension, 0.0]}},
+            "potential": {
+                "kind": "exponential",
+                "amplitude": 0.175,
+                "correlation_length": 1.6,
+                "box": [24.0, 50.0],
+                "modes": [43, 72],
+                "origin": [-2.0, -5.0],
+                "seed": 11,
+                "evaluation": "hermite_table",
+            },
+            "time": {
+                "dt": 0.01,
+                "steps": args.steps,
+                "burn_in": min(max(200, args.steps // 10), args.steps // 2),
+                "scheme": args.scheme,
+            },
+            "solver": {"rtol": 1e-6},
+            "ensemble": {"systems": args.systems, "seed": 5},
+            "output": {"xdmf": True, "every": args.every},
+        }
+    )
+
+
+# ## From snapshots to modes
+# Per filament: the time mean of u_n² after the burn-in; the ensemble mean over
+# filaments and systems, its standard error from the spread of the per-system means
+# (filaments of one system share its realisation).
+
+
+def measure(scene, folder: Path, n_modes: int):
+    f = scene.filament
+    burn = scene.time.burn_in * scene.time.dt
+    per_system, correlations = [], []
+    separations = np.linspace(0.0, 0.25 * f.length, 21)
+    for k in range(scene.ensemble.systems):
+        t, X, u = shapes.read_snapshots(folder / "xdmf" / f"system_{k:04d}.h5")
+        keep = t > burn
+        squares, corr = [], []
+        for i in range(f.count):
+            s, y = shapes.filament_deflections(X, u[keep], f.line_y(i), f.origin[0])
+            a = shapes.sine_mode_amplitudes(s, y, f.length, n_modes)
+            squares.append(np.mean(a**2, axis=0))
+            d, G, x1 = shapes.tangent_correlation(s, y, separations)
+            corr.append(G)
+        per_system.append(np.mean(squares, axis=0))
+        correlations.append(np.mean(corr, axis=0))
+    per_system, correlations = np.array(per_system), np.array(correlations)
+    k = per_system.shape[0]
+    return {
+        "u2": per_system.mean(axis=0),
+        "u2_stderr": per_system.std(axis=0, ddof=1) / np.sqrt(k) if k > 1 else np.nan,
+        "separation": d,
+        "G": correlations.mean(axis=0),
+        "G_stderr": correlations.std(axis=0, ddof=1) / np.sqrt(k) if k > 1 else np.nan,
+        "x1": x1,
+    }
+
+
+def predict(scene, n_modes: int, x1, separations):
+    f, p = scene.filament, scene.potential
+    L0, kappa, tau = f.length, f.bending_stiffness, scene.end_tension
+    kT = thermal_energy(scene.environment.temperature)
+    n = np.arange(1, n_modes + 1)
+    z = n * np.pi / L0
+    stiffness = kappa * z**4 + tau * z**2
+    thermal = theory.thermal_mode_variance(n, L0, kappa, tau, kT)
+    lines = [f.line_y(i) for i in range(f.count)]
+    force = np.mean(
+        [theory_ensemble.force_mode_variance(p, L0, n_modes, y, f.origin[0]) for y in lines], axis=0
+    )
+    disorder = force / stiffness**2
+    # The correlation sums every mode the mesh carries (the short ones add to G(0)).
+    n_all = f.elements
+    z_all = np.arange(1, n_all + 1) * np.pi / L0
+    all_thermal = theory.thermal_mode_variance(np.arange(1, n_all + 1), L0, kappa, tau, kT)
+    all_force = np.mean(
+        [theory_ensemble.force_mode_variance(p, L0, n_all, y, f.origin[0]) for y in lines], axis=0
+    )
+    all_u2 = all_thermal + all_force / (kappa * z_all**4 + tau * z_all**2) ** 2
+    crossing = np.flatnonzero(disorder < thermal)
+    return {
+        "u2_thermal": thermal,
+        "u2_disorder": disorder,
+        "q_star": float(z[crossing[0]]) if crossing.size else float("nan"),
+        "G": shapes.tangent_correlation_from_modes(
+            all_u2, L0, x1, separations, element=L0 / f.elements
+        ),
+        "nonthermal_persistence_length": theory.nonthermal_persistence_length(
+            kappa, tau, p.amplitude, p.correlation_length
+        ),
+    }
+
+
+def main(argv=None):
+    args = arguments(argv)
+    comm = MPI.COMM_WORLD
+    out = Path(args.out)
+    results = []
+    for tau in args.tensions:
+        scene = scene_for(tau, args)
+        folder = out / f"tau_{tau:g}"
+        run_scene(scene, folder, comm, overwrite=True)
+        if comm.rank != 0:
+            continue
+        m = measure(scene, folder, args.modes)
+        p = predict(scene, args.modes, m["x1"], m["separation"])
+        kappa = scene.filament.bending_stiffness
+        L0 = scene.filament.length
+        results.append(
+            {
+                "tension": tau,
+                "kappa": kappa,
+                "length": L0,
+                "E_bend": shapes.bending_energy_per_mode(m["u2"], L0, kappa),
+                "E_bend_stderr": shapes.bending_energy_per_mode(m["u2_stderr"], L0, kappa),
+                "E_thermal": shapes.bending_energy_per_mode(p["u2_thermal"], L0, kappa),
+                "E_disorder": shapes.bending_energy_per_mode(p["u2_disorder"], L0, kappa),
+                "q_star": p["q_star"],
+                "separation": m["separation"],
+                "G": m["G"],
+                "G_stderr": m["G_stderr"],
+                "G_theory": p["G"],
+                "nonthermal_persistence_length": p["nonthermal_persistence_length"],
+            }
+        )
+        print(f"τ = {tau:g} pN: q* = {p['q_star']:.3g} µm⁻¹ (linear response)", flush=True)
+    if comm.rank == 0:
+        write(results, out)
+    return results if comm.rank == 0 else None
+
+
+def write(results, out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "mode_statistics.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["tension", "n", "E_bend", "E_bend_stderr", "E_thermal", "E_disorder"])
+        for r in results:
+            for n, row in enumerate(
+                zip(r["E_bend"], r["E_bend_stderr"], r["E_thermal"], r["E_disorder"], strict=True),
+                start=1,
+            ):
+                w.writerow([r["tension"], n, *row])
+    as_lists = [{k: np.asarray(v).tolist() for k, v in r.items()} for r in results]
+    (out / "mode_statistics.json").write_text(json.dumps(as_lists, indent=1))
+    plot(results, out / "mode_statistics.png")
+    for ext in ("csv", "json", "png"):
+        print(f"wrote {out / f'mode_statistics.{ext}'}")
+
+
+def plot(results, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker  # noqa: F401  (matplotlib.ticker.NullFormatter below)
+
+    fig, axes = plt.subplots(2, len(results), figsize=(5 * len(results), 7.5), squeeze=False)
+    for j, r in enumerate(results):
+        n = np.arange(1, len(r["E_bend"]) + 1)
+        q = n * np.pi / r["length"]
+        ax = axes[0, j]
+        ax.errorbar(q, r["E_bend"], yerr=r["E_bend_stderr"], fmt=".", label="simulation")
+        ax.plot(q, r["E_thermal"], "k:", label="thermal (equipartition)")
+        ax.plot(q, r["E_disorder"], "C2--", label="disorder, exact linear response")
+        ax.plot(q, r["E_thermal"] + r["E_disorder"], "C1-", label="sum")
+        if np.isfinite(r["q_star"]):
+            ax.axvline(r["q_star"], color="C3", lw=0.8, label=f"q* = {r['q_star']:.2g} µm⁻¹")
+        ax.set(xscale="log", yscale="log", xlabel="q_n = nπ/L0 [µm⁻¹]", ylabel="E_n^bend [pN·µm]")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_title(f"τ = {r['tension']:g} pN", fontsize=9)
+        ax.legend(fontsize=7)
+        ax = axes[1, j]
+        ax.errorbar(r["separation"], r["G"], yerr=r["G_stderr"], fmt="o", ms=3, label="simulation")
+        ax.plot(r["separation"], r["G_theory"], "C1-", label="mode sum, linear response")
+        lp = r["nonthermal_persistence_length"]
+        ax.plot(
+            r["separation"], r["G"][0] * np.exp(-np.asarray(r["separation"]) / lp), "C2--",
+            label=f"e^(−Δ/ℓ̃_P), ℓ̃_P = {lp:.2g} µm (Eq. -2)",
+        )  # fmt: skip
+        ax.set(xlabel="Δ = x2 − x1 [µm]", ylabel="⟨y'(x1) y'(x2)⟩")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
