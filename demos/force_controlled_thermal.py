@@ -43,6 +43,8 @@ import numpy as np
 from fenics_filament.analysis.references import athermal_reference
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.scene import Output, Time, load_scene
+from fenics_filament.theory import thermal_excess_length
+from fenics_filament.units import thermal_energy
 
 HERE = Path(__file__).parent
 SETS = {
@@ -149,12 +151,18 @@ def compare(name, static, athermal, with_v, without_v) -> dict:
     unpaired = np.hypot(np.std(m_with, ddof=1), np.std(m_without, ddof=1)) / np.sqrt(k)
     reference = athermal_reference(static)
     thermal_part = float(np.mean(m_without))
+    kT = thermal_energy(static.environment.temperature)
+    f = static.filament
     return {
         "set": name,
         "tension": static.end_tension,
         "bending_stiffness": static.filament.bending_stiffness,
         "systems": k,
         "thermal_excess_length": thermal_part,
+        "thermal_excess_length_stderr": float(np.std(m_without, ddof=1) / np.sqrt(k)),
+        "thermal_continuum": float(
+            thermal_excess_length(f.length, f.bending_stiffness, static.end_tension, kT)
+        ),
         "paired": float(np.mean(d)),
         "paired_stderr": float(np.std(d, ddof=1) / np.sqrt(k)),
         "unpaired_stderr": float(unpaired),

@@ -11,8 +11,11 @@
 # Here: the paper's filament (L0 = 20 µm, 400 elements, 293 K, Δt = 0.01 s) in
 # the paper's exponential potential (V0 = 0.175 pN, ξ = 1.6 µm, 3096 modes), five
 # filaments per system, at a weak and a strong tension; shapes written every 10
-# steps (XDMF) and read back. The theory beside each measurement is exact in
-# linear response for the sampled ensemble, nothing fitted:
+# steps (XDMF) and read back; the mode amplitudes from the chord angles of the
+# deformed centreline (`analysis.shapes`: exact for the bending energy, where a
+# projection of y(s) would understate it by ⟨cos²θ⟩ at weak tension). The theory
+# beside each measurement is exact in linear response for the sampled ensemble,
+# nothing fitted:
 #
 #     ⟨u_n²⟩ = 2k_BT / (L0 (κ z_n⁴ + τ z_n²))  +  [f_n²] / (κ z_n⁴ + τ z_n²)²,
 #
@@ -98,14 +101,15 @@ def measure(scene, folder: Path, n_modes: int):
     per_system, correlations = [], []
     separations = np.linspace(0.0, 0.25 * f.length, 21)
     for k in range(scene.ensemble.systems):
-        t, X, u = shapes.read_snapshots(folder / "xdmf" / f"system_{k:04d}.h5")
+        t, X, u, _ = shapes.read_snapshots(folder / "xdmf" / f"system_{k:04d}.h5")
         keep = t > burn
         squares, corr = [], []
         for i in range(f.count):
-            s, y = shapes.filament_deflections(X, u[keep], f.line_y(i), f.origin[0])
-            a = shapes.sine_mode_amplitudes(s, y, f.length, n_modes)
+            nodes, s = shapes.filament_nodes(X, f.line_y(i), f.origin[0])
+            mid, angle = shapes.chord_angles(s, X[nodes] + u[keep][:, nodes])
+            a = shapes.sine_mode_amplitudes(mid, angle, f.length, n_modes)
             squares.append(np.mean(a**2, axis=0))
-            d, G, x1 = shapes.tangent_correlation(s, y, separations)
+            d, G, x1 = shapes.tangent_correlation(mid, angle, separations)
             corr.append(G)
         per_system.append(np.mean(squares, axis=0))
         correlations.append(np.mean(corr, axis=0))
@@ -242,7 +246,7 @@ def plot(results, path):
             r["separation"], r["G"][0] * np.exp(-np.asarray(r["separation"]) / lp), "C2--",
             label=f"e^(−Δ/ℓ̃_P), ℓ̃_P = {lp:.2g} µm (Eq. -2)",
         )  # fmt: skip
-        ax.set(xlabel="Δ = x2 − x1 [µm]", ylabel="⟨y'(x1) y'(x2)⟩")
+        ax.set(xlabel="Δ = x2 − x1 [µm]", ylabel="⟨φ(x1) φ(x2)⟩ ≈ ⟨ẏ(x1) ẏ(x2)⟩")
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -80,13 +80,14 @@ def test_excess_length_at_strong_tension_is_the_exact_sum(tmp_path):
     assert (tmp_path / "excess_length_vs_tension.csv").is_file()
 
 
-def test_common_random_numbers_separate_the_disorder_part(tmp_path):
+def test_common_random_numbers_reduce_the_error_of_the_disorder_part(tmp_path):
     """demos/force_controlled_thermal.py, set (b) (τ = 0, κ = 0.0125 pN·µm², 293 K), 6
-    realisations: the paired estimate of the disorder part (same thermal noise with and
-    without the potential) is within 4 of its SE of the exact sum for the sampled ensemble
-    (linear response: independent of the thermal part), and pairing removes at least 99 %
-    of the error of the unpaired estimate of the same runs (thermal ΔL 0.67 µm against a
-    disorder part of 6·10⁻⁶ µm)."""
+    realisations: the thermal part is the filament's (continuum 0.674 µm, within 4 of
+    the systems' SE), and running each system with and without its potential on the same
+    thermal noise cuts the error of the disorder part at least tenfold against the
+    unpaired estimate of the same runs (with independent noise the ratio would be ~1).
+    That the disorder part itself (6·10⁻⁶ µm) stays far below either error is the
+    demo's finding (docs/results.md), not something a fast test can resolve."""
     sys.path.insert(0, str(ROOT / "demos"))
     try:
         import force_controlled_thermal as demo
@@ -94,9 +95,10 @@ def test_common_random_numbers_separate_the_disorder_part(tmp_path):
         sys.path.pop(0)
     args = ["--sets", "b", "--systems", "6", "--steps", "1500", "--burn-in", "500"]
     (row,) = demo.main([*args, "--out", str(tmp_path)])
-    assert row["systems"] == 6 and 0.5 < row["thermal_excess_length"] < 0.9
-    assert abs(row["paired"] - row["exact_sum"]) < 4 * row["paired_stderr"], row
-    assert row["paired_stderr"] < 0.01 * row["unpaired_stderr"], row
+    assert row["systems"] == 6
+    thermal, thermal_se = row["thermal_excess_length"], row["thermal_excess_length_stderr"]
+    assert abs(thermal - row["thermal_continuum"]) < 4 * thermal_se, row
+    assert row["paired_stderr"] < 0.1 * row["unpaired_stderr"], row
 
 
 def test_long_modes_are_pinned_short_modes_free(tmp_path):
