@@ -131,20 +131,12 @@ def stress_scene(
     return scene
 
 
-#: The paper's exponential potential (V0 = 0.175 pN, ξ = 1.6 µm) with its mode density
-#: (43 × 72 modes on a 24 × 10·5 µm box, k_max ≈ 5.6 µm⁻¹ along x), on a sine box around
-#: the 5 µm filament; the gridded Hermite tables (1e-6 in ∇V).
+#: The paper's exponential potential (V0 = 0.175 pN, ξ = 1.6 µm) at its mode density
+#: around the 5 µm filament (16 × 14 modes on a 9 × 10 µm sine box), Hermite tables.
 def exponential(scale=1.0):
-    return {
-        "kind": "exponential",
-        "amplitude": 0.175 * scale,
-        "correlation_length": 1.6,
-        "box": [9.0, 10.0],
-        "modes": [16, 14],
-        "origin": [-2.0, -5.0],
-        "seed": 3,
-        "evaluation": "hermite_table",
-    }
+    from fenics_filament.potentials.parameters import paper_exponential_potential
+
+    return paper_exponential_potential(length=5.0, count=1, amplitude_scale=scale, seed=3)
 
 
 #: Energy-controlled field at a fine mode cut-off (k_max = 25/ξ with ξ = 1 µm): its steepest

@@ -51,6 +51,7 @@ from fenics_filament.analysis.fits import power_law_fit
 from fenics_filament.analysis.references import athermal_reference, thermal_reference
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.units import thermal_energy
 
 QUICK = {"tensions": [0.01, 0.03, 0.1, 1.0, 5.0, 50.0], "systems": 2, "steps": 1200}
@@ -100,16 +101,7 @@ def scene_for(tension, args, scheme):
                 "left": {"type": "pinned"},
                 "right": {"type": "roller", "force": [tension, 0.0]},
             },
-            "potential": {
-                "kind": "exponential",
-                "amplitude": 0.175,
-                "correlation_length": 1.6,
-                "box": [24.0, 50.0],
-                "modes": [43, 72],
-                "origin": [-2.0, -5.0],
-                "seed": 11,
-                "evaluation": "hermite_table",
-            },
+            "potential": paper_exponential_potential(),
             "time": {
                 "dt": 0.01,
                 "steps": steps,

@@ -27,6 +27,7 @@
 #
 #     .venv/bin/python demos/mode_statistics.py                    # quick: ~5 min, 2 cores
 #     .venv/bin/mpirun -n 2 .venv/bin/python demos/mode_statistics.py
+#     .venv/bin/mpirun -n 8 .venv/bin/python demos/mode_statistics.py --full   # cluster
 #
 # Writes ``mode_statistics.csv`` / ``.json`` / ``.png`` and the runs' folders.
 
@@ -44,21 +45,33 @@ from fenics_filament import theory
 from fenics_filament.analysis import shapes
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.theory import ensemble as theory_ensemble
 from fenics_filament.units import thermal_energy
 
 
 def arguments(argv=None):
     parser = argparse.ArgumentParser(description="stored energy per mode, tangent correlations")
-    parser.add_argument("--tensions", type=float, nargs="+", default=[0.1, 5.0])
-    parser.add_argument("--systems", type=int, default=2)
-    parser.add_argument("--steps", type=int, default=1200)
-    parser.add_argument("--every", type=int, default=10, help="shape snapshots every k steps")
+    parser.add_argument("--full", action="store_true", help="the paper's sizes (a cluster job)")
+    parser.add_argument("--tensions", type=float, nargs="+")
+    parser.add_argument("--systems", type=int)
+    parser.add_argument("--steps", type=int)
+    parser.add_argument("--every", type=int, help="shape snapshots every k steps")
     parser.add_argument("--elements", type=int, default=400)
     parser.add_argument("--modes", type=int, default=80, help="sine modes analysed")
     parser.add_argument("--scheme", default="implicit_euler_gibbs")
     parser.add_argument("--out", default="results/mode_statistics")
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    sizes = FULL if args.full else QUICK
+    for key, value in sizes.items():
+        if getattr(args, key) is None:
+            setattr(args, key, value)
+    return args
+
+
+QUICK = {"tensions": [0.1, 5.0], "systems": 2, "steps": 1200, "every": 10}
+#: The paper's run length and ensemble size, at four tensions across the crossover.
+FULL = {"tensions": [0.03, 0.1, 1.0, 5.0], "systems": 70, "steps": 50_000, "every": 50}
 
 
 def scene_for(tension, args):
@@ -66,16 +79,7 @@ def scene_for(tension, args):
         {
             "filament": {"length": 20.0, "elements": args.elements, "count": 5, "spacing": 10.0},
             "supports": {"right": {"type": "roller", "force": [tension, 0.0]}},
-            "potential": {
-                "kind": "exponential",
-                "amplitude": 0.175,
-                "correlation_length": 1.6,
-                "box": [24.0, 50.0],
-                "modes": [43, 72],
-                "origin": [-2.0, -5.0],
-                "seed": 11,
-                "evaluation": "hermite_table",
-            },
+            "potential": paper_exponential_potential(),
             "time": {
                 "dt": 0.01,
                 "steps": args.steps,

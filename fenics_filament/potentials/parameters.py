@@ -202,3 +202,42 @@ class PotentialParameters:
                 f"[{x0}, {x0 + lx}] x [{y0}, {y0 + ly}] does not cover the filaments' "
                 f"extent [{xmin}, {xmax}] x [{ymin}, {ymax}]",
             )
+
+
+#: The paper's exponential-suppression potential (section VI.C.1): V0 = 0.175 pN,
+#: ξ = 1.6 µm, 43 × 72 = 3096 Fourier modes on the sine box that covers five filaments
+#: of 20 µm, 10 µm apart, with 2 µm and 5 µm margins (a 24 × 50 µm box).
+PAPER_EXPONENTIAL = {"amplitude": 0.175, "correlation_length": 1.6, "modes": (43, 72)}
+PAPER_BOX = (24.0, 50.0)
+
+
+def paper_exponential_potential(
+    length: float = 20.0,
+    count: int = 5,
+    spacing: float = 10.0,
+    amplitude_scale: float = 1.0,
+    seed: int = 11,
+    evaluation: str = "hermite_table",
+) -> dict:
+    """The ``[potential]`` table of the paper's exponential potential around ``count``
+    filaments of ``length`` µm, ``spacing`` µm apart (the first on y = 0, from x = 0).
+
+    The box keeps the paper's margins (2 µm in x, 5 µm in y) and its mode density
+    (43 modes per 24 µm in x, 72 per 50 µm in y), so the spectrum near the filaments
+    is the paper's for any size; 20 µm and 5 filaments give the paper's 3096 modes.
+    """
+    box = (length + 4.0, spacing * count)
+    modes = tuple(
+        max(1, round(m * side / paper))
+        for m, side, paper in zip(PAPER_EXPONENTIAL["modes"], box, PAPER_BOX, strict=True)
+    )
+    return {
+        "kind": "exponential",
+        "amplitude": PAPER_EXPONENTIAL["amplitude"] * amplitude_scale,
+        "correlation_length": PAPER_EXPONENTIAL["correlation_length"],
+        "box": list(box),
+        "modes": list(modes),
+        "origin": [-2.0, -0.5 * spacing],
+        "seed": seed,
+        "evaluation": evaluation,
+    }
