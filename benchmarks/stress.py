@@ -18,13 +18,14 @@ Invariants, wherever they apply:
 - **ΔL**: ⟨ΔL⟩ within 4 of its error bars of the exact statistics of the
   scheme on the linearised FE chain (``theory.deviation_in_stderr``), where
   the summary has one (no potential, a plateaued error bar);
-- **energy** (T = 0): the stored energy released equals the energy the drag
-  dissipated, Σ Δwᵀ C Δw / Δt, to the order of the scheme.
+- **energy** (T = 0): the stored energy released against the energy the drag
+  dissipated, Σ Δwᵀ C Δw / Δt: implicit Euler's excess (its numerical
+  dissipation) falls with Δt, the split midpoint's balance is within 1 %.
 
 Run (from the repository root)::
 
-    .venv/bin/python benchmarks/stress.py                    # the whole table, ~20 min, 2 cores
-    .venv/bin/mpirun -n 2 .venv/bin/python benchmarks/stress.py   # the cases dealt to 2 ranks
+    .venv/bin/python benchmarks/stress.py                    # the whole table, ~15 min
+    .venv/bin/mpirun -n 2 .venv/bin/python benchmarks/stress.py   # dealt to 2 ranks: ~10 min
     .venv/bin/python benchmarks/stress.py --quick            # 5 cases, < 1 min (the default suite)
     .venv/bin/python benchmarks/stress.py --only temperature # one group
     .venv/bin/python benchmarks/stress.py --markdown docs/stress.md   # rewrite the table there
@@ -379,7 +380,7 @@ def _dirichlet_holds(out: Path, scene: dict) -> bool | None:
             X = h["Mesh/mesh/geometry"][()]
             disp = h["Function/displacement"]
             rot = h["Function/rotation"]
-            last = sorted(disp.keys(), key=float)[-1]
+            last = sorted(disp.keys(), key=lambda k: float(k.replace("_", ".")))[-1]
             u, theta = disp[last][()], rot[last][()].ravel()
             for x_end, kind in ends.items():
                 at = np.isclose(X[:, 0], x_end, atol=1e-9)
@@ -487,10 +488,11 @@ def run_release(case: Case, work: Path) -> dict:
     At T = 0 the energy balance of the relaxation over 0.4 s is checked at two
     time steps: the stored energy released against the energy the drag
     dissipated, Σ_n Δwᵀ C Δw/Δt (C Δw/Δt is the step's drag residual, assembled
-    and dotted with Δw). Implicit Euler dissipates more than is released by an
-    amount that falls with Δt (first order; the released boundary layer at the
-    free end has λΔt ≫ 1, far from the asymptotic regime); the split midpoint
-    balances it to its second order.
+    and dotted with Δw). Implicit Euler releases more than its drag term
+    dissipates — the rest is the scheme's own numerical dissipation, which must
+    fall with Δt (slowly here: the released boundary layer at the free end has
+    λΔt ≫ 1, far from the asymptotic regime); the split midpoint balances the
+    two to within 1 %.
     """
     scheme, temperature = case.options["scheme"], case.options["temperature"]
     start = time.perf_counter()
@@ -903,7 +905,7 @@ def main(argv=None) -> int:
         while not done.Test():
             time.sleep(0.5)
     gathered = comm.gather(mine, root=0) if comm is not None and size > 1 else [mine]
-    if not args.out and rank == 0:
+    if not args.out:  # every rank made its own temporary folder
         shutil.rmtree(root, ignore_errors=True)
     if rank != 0:
         return 0

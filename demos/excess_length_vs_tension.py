@@ -25,7 +25,7 @@
 # per regime. With ``--compare`` the paper's own scheme (implicit Euler at the same
 # Δt) runs at three tensions: its bias, measured, is in the table.
 #
-#     .venv/bin/python demos/excess_length_vs_tension.py              # quick: ~8 min, 2 cores
+#     .venv/bin/python demos/excess_length_vs_tension.py              # quick: ~6 min, 1 core
 #     .venv/bin/mpirun -n 2 .venv/bin/python demos/excess_length_vs_tension.py
 #     .venv/bin/mpirun -n 8 .venv/bin/python demos/excess_length_vs_tension.py --full
 #
@@ -79,6 +79,8 @@ def arguments(argv=None):
     )
     parser.add_argument("--out", default="results/excess_length_vs_tension")
     args = parser.parse_args(argv)
+    if args.tensions is not None and min(args.tensions) <= 0:
+        parser.error("--tensions: each τ must be > 0 pN (the theories compared need a pull)")
     sizes = FULL if args.full else QUICK
     for key in ("tensions", "systems", "steps"):
         if getattr(args, key) is None:
@@ -141,12 +143,15 @@ def simulated(summary, scene) -> dict:
     n > N the mesh does not carry, at V0 = 0 (their pinning is negligible:
     κ z_{N+1}⁴ ≫ the potential's curvature)."""
     el = summary["excess_length"]
-    free = thermal_reference(dataclasses.replace(scene, potential=None))
-    correction = free["continuum"] - free["chain_gibbs"] - free["static"]
+    free = thermal_reference(dataclasses.replace(scene, potential=None)) or {}
+    if {"continuum", "chain_gibbs", "static"} <= free.keys():
+        correction = free["continuum"] - free["chain_gibbs"] - free["static"]
+    else:  # no chain reference (too many dofs): report the raw mean, flagged by NaN
+        correction = float("nan")
     return {
         "mean": el["mean"],
         "stderr": el["stderr"],
-        "static_stretch": -free["static"],
+        "static_stretch": -free.get("static", float("nan")),
         "mean_with_unresolved_modes": el["mean"] + correction,
         "systems": summary["scene"]["ensemble"]["systems"],
         "filaments": el["filaments"],

@@ -23,8 +23,8 @@
 # exact, and independent of the thermal part), the paper's printed limits and its
 # simulation values.
 #
-#     .venv/bin/python demos/force_controlled_thermal.py               # quick: ~4 min, 2 cores
-#     .venv/bin/mpirun -n 2 .venv/bin/python demos/force_controlled_thermal.py
+#     .venv/bin/python demos/force_controlled_thermal.py               # quick: ~14 min, 1 core
+#     .venv/bin/mpirun -n 2 .venv/bin/python demos/force_controlled_thermal.py     # ~8 min
 #     .venv/bin/mpirun -n 8 .venv/bin/python demos/force_controlled_thermal.py --full
 #
 # Writes ``force_controlled_thermal.csv`` / ``.json`` / ``.png`` and the runs' folders.

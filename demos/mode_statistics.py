@@ -25,7 +25,7 @@
 # the valleys); the paper's nonthermal persistence length (Eq. -2, valley
 # frequencies with k~ = V0/ξ²) is shown there for comparison.
 #
-#     .venv/bin/python demos/mode_statistics.py                    # quick: ~5 min, 2 cores
+#     .venv/bin/python demos/mode_statistics.py                    # quick: ~1.5 min, 1 core
 #     .venv/bin/mpirun -n 2 .venv/bin/python demos/mode_statistics.py
 #     .venv/bin/mpirun -n 8 .venv/bin/python demos/mode_statistics.py --full   # cluster
 #
@@ -62,6 +62,8 @@ def arguments(argv=None):
     parser.add_argument("--scheme", default="implicit_euler_gibbs")
     parser.add_argument("--out", default="results/mode_statistics")
     args = parser.parse_args(argv)
+    if args.tensions is not None and min(args.tensions) <= 0:
+        parser.error("--tensions: each τ must be > 0 pN (the mode theory is for a pulled filament)")
     sizes = FULL if args.full else QUICK
     for key, value in sizes.items():
         if getattr(args, key) is None:
@@ -120,6 +122,7 @@ def measure(scene, folder: Path, n_modes: int):
     per_system, correlations = np.array(per_system), np.array(correlations)
     k = per_system.shape[0]
     return {
+        "u2_by_system": per_system,
         "u2": per_system.mean(axis=0),
         "u2_stderr": per_system.std(axis=0, ddof=1) / np.sqrt(k) if k > 1 else np.nan,
         "separation": d,
@@ -186,6 +189,9 @@ def main(argv=None):
                 "length": L0,
                 "E_bend": shapes.bending_energy_per_mode(m["u2"], L0, kappa),
                 "E_bend_stderr": shapes.bending_energy_per_mode(m["u2_stderr"], L0, kappa),
+                "E_bend_by_system": [
+                    shapes.bending_energy_per_mode(u2, L0, kappa) for u2 in m["u2_by_system"]
+                ],
                 "E_thermal": shapes.bending_energy_per_mode(p["u2_thermal"], L0, kappa),
                 "E_disorder": shapes.bending_energy_per_mode(p["u2_disorder"], L0, kappa),
                 "q_star": p["q_star"],

@@ -165,11 +165,16 @@ def main(argv=None) -> int:
         if exc.errno not in DISK_FULL or os.environ.get(DEBUG_ENV, "") not in ("", "0"):
             return _unexpected(exc)
         where = getattr(args, "out", None)
+        again = (
+            ": free space, or choose another --out, and continue with --resume"
+            if args.command == "run"
+            else ": free space and run it again"
+        )
         _error(
             f"the disk is full ({os.strerror(exc.errno)}) while writing "
             f"{exc.filename or 'the results'}; what was written before is kept"
             + (f" in {where}" if where else "")
-            + ": free space, or choose another --out, and continue with --resume"
+            + again
         )
         return EXIT_FAILED
     except Exception as exc:  # noqa: BLE001  (one line, never a traceback)

@@ -61,7 +61,9 @@ def test_excess_length_at_strong_tension_is_the_exact_sum(tmp_path):
     strong-tension theory (thermal + the exact linear-response disorder sum of the sampled
     ensemble; SE from the 4 system means, 3 dof), and the disorder part is resolved (the
     thermal part alone is > 4 SE away). The paper's implicit Euler at the same Δt fails the
-    same test: its bias (~0.6 of ΔL) is measured at > 4 SE — the test has the power to fail."""
+    same test: its bias (~0.6 of ΔL) is measured at > 4 SE — the test has the power to fail.
+    (With 4 systems, 3 dof, a 4-SE bound is exceeded by chance with probability 0.028,
+    Student t; the seed is fixed.)"""
     sys.path.insert(0, str(ROOT / "demos"))
     try:
         import excess_length_vs_tension as demo
@@ -104,10 +106,11 @@ def test_common_random_numbers_reduce_the_error_of_the_disorder_part(tmp_path):
 def test_long_modes_are_pinned_short_modes_free(tmp_path):
     """demos/mode_statistics.py at τ = 5 pN, 3 realisations × 5 filaments: the bending
     energy stored in modes 10–30 (free) is within 4 SE of equipartition plus the exact
-    linear-response disorder part (the modes pooled: SE = √Σ SE_n², each SE_n from the 3
-    system means); the two longest modes store > 4 SE more than equipartition (pinned by
-    the potential); the measured tangent correlation at Δ = 0 is within 4 SE of the mode
-    sum."""
+    linear-response disorder part (SE of the 3 per-system sums over those modes: the
+    modes of a system share its noise and potential); the two longest modes store > 4 SE
+    more than equipartition (pinned by the potential); the measured tangent correlation
+    at Δ = 0 is within 4 SE of the mode sum. With 3 systems (2 dof) a 4-SE bound is
+    exceeded by chance with probability 0.057 (Student t); the seed is fixed."""
     sys.path.insert(0, str(ROOT / "demos"))
     try:
         import mode_statistics as demo
@@ -118,7 +121,8 @@ def test_long_modes_are_pinned_short_modes_free(tmp_path):
     E, se = np.array(r["E_bend"]), np.array(r["E_bend_stderr"])
     theory = np.array(r["E_thermal"]) + np.array(r["E_disorder"])
     free = slice(9, 30)
-    pooled_se = np.sqrt(np.sum(se[free] ** 2))
-    assert abs(E[free].sum() - theory[free].sum()) < 4 * pooled_se, E[free] / theory[free]
+    sums = np.array(r["E_bend_by_system"])[:, free].sum(axis=1)
+    sums_se = np.std(sums, ddof=1) / np.sqrt(sums.size)
+    assert abs(sums.mean() - theory[free].sum()) < 4 * sums_se, E[free] / theory[free]
     assert np.all(E[:2] - np.array(r["E_thermal"])[:2] > 4 * se[:2])
     assert abs(r["G"][0] - r["G_theory"][0]) < 4 * r["G_stderr"][0]

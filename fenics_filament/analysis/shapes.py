@@ -33,10 +33,17 @@ def read_snapshots(path: str | Path):
 
     with h5py.File(path, "r") as f:
         X = f["Mesh/mesh/geometry"][()][:, :2]
-        keys = sorted(f["Function/displacement"].keys(), key=float)
+        # DOLFINx names a time's dataset by its value with "." written "_" (and
+        # float() would read "_" as a digit separator: "0_5" -> 5.0).
+        keys = sorted(f["Function/displacement"].keys(), key=_time)
         u = np.stack([f["Function/displacement"][k][()][:, :2] for k in keys])
         theta = np.stack([f["Function/rotation"][k][()].ravel() for k in keys])
-    return np.array([float(k) for k in keys]), X, u, theta
+    return np.array([_time(k) for k in keys]), X, u, theta
+
+
+def _time(key: str) -> float:
+    """The time of an XDMF dataset name written by DOLFINx ("0_25" is 0.25)."""
+    return float(key.replace("_", "."))
 
 
 def filament_nodes(X, line_y: float, x0: float = 0.0):

@@ -323,18 +323,24 @@ def run_scene(
     messages = [m for m in comm.gather(message, root=0) or [] if m]
     gathered = gather_systems(comm, [store.without_bookkeeping(r) for r in results])
     if worst:
+        note_error = None
         if comm.rank == 0:
-            write_json(
-                out / "incomplete.json",
-                {
-                    "status": {1: "interrupted", 2: "failed"}.get(worst, "error"),
-                    "messages": messages,
-                    "finished_systems": [r["system"] for r in gathered],
-                    "systems": [chosen.start, chosen.stop],
-                    "resume": "fenics-filament run SCENE --out DIR --resume",
-                },
-            )
+            try:  # a full disk must not keep the other ranks waiting at the barrier
+                write_json(
+                    out / "incomplete.json",
+                    {
+                        "status": {1: "interrupted", 2: "failed"}.get(worst, "error"),
+                        "messages": messages,
+                        "finished_systems": [r["system"] for r in gathered],
+                        "systems": [chosen.start, chosen.stop],
+                        "resume": "fenics-filament run SCENE --out DIR --resume",
+                    },
+                )
+            except OSError as exc:
+                note_error = exc
         comm.barrier()
+        if note_error is not None:
+            raise note_error
         if failure is not None:
             raise failure
         raise RunIncomplete(

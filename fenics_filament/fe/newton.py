@@ -97,7 +97,7 @@ class RotationLimit:
     linearisation of :math:`\cos\theta, \sin\theta` is meaningless
     (a step of more than ~0.5 rad), the iterate walks towards the solution
     instead of jumping to an arbitrary winding and diverging. Measured on a
-    1 µm filament at 100× room temperature (docs/stress.md): implicit Euler
+    5 µm filament at 100× room temperature (docs/stress.md): implicit Euler
     from failure after six substep halvings to 300 of 300 steps.
     :attr:`count` is the number of shortened steps (the runs report it).
     """

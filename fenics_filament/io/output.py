@@ -34,7 +34,11 @@ def write_json(path: str | Path, data: dict) -> None:
     """Write ``data`` as JSON atomically (a crash never leaves half a file)."""
     path = Path(path)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+    try:
+        tmp.write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+    except BaseException:  # a full disk: no partial file left behind
+        tmp.unlink(missing_ok=True)
+        raise
     os.replace(tmp, path)
 
 

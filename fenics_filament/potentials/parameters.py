@@ -222,7 +222,7 @@ def paper_exponential_potential(
     """The ``[potential]`` table of the paper's exponential potential around ``count``
     filaments of ``length`` µm, ``spacing`` µm apart (the first on y = 0, from x = 0).
 
-    The box keeps the paper's margins (2 µm in x, 5 µm in y) and its mode density
+    The box keeps the paper's margins (2 µm in x, half a spacing in y) and its mode density
     (43 modes per 24 µm in x, 72 per 50 µm in y), so the spectrum near the filaments
     is the paper's for any size; 20 µm and 5 filaments give the paper's 3096 modes.
     """
