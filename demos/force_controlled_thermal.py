@@ -65,6 +65,9 @@ def arguments(argv=None):
     parser.add_argument("--steps", type=int)
     parser.add_argument("--burn-in", type=int, dest="burn_in")
     parser.add_argument("--scheme", default="implicit_euler_gibbs")
+    parser.add_argument(
+        "--antithetic", action="store_true", help="also run every pair on the negated noise"
+    )
     parser.add_argument("--out", default="results/force_controlled_thermal")
     args = parser.parse_args(argv)
     sizes = FULL if args.full else QUICK
@@ -100,6 +103,13 @@ def thermal_scenes(path, args):
     return static, brownian, dataclasses.replace(brownian, potential=None)
 
 
+def negated(scene):
+    """The antithetic twin: the same scene on the negated thermal noise."""
+    return dataclasses.replace(
+        scene, ensemble=dataclasses.replace(scene.ensemble, noise_sign=-scene.ensemble.noise_sign)
+    )
+
+
 def system_means(summary) -> np.ndarray:
     """⟨ΔL⟩ after burn-in of every system (its filaments averaged), by system index."""
     by = {}
@@ -122,8 +132,17 @@ def main(argv=None):
         athermal = run_scene(static, out / name / "athermal", comm, overwrite=True)
         a = run_scene(with_v, out / name / "thermal_with_potential", comm, overwrite=True)
         b = run_scene(without_v, out / name / "thermal_without_potential", comm, overwrite=True)
+        twins = None
+        if args.antithetic:
+            twins = [
+                run_scene(negated(scene), out / name / f"{folder}_negated", comm, overwrite=True)
+                for scene, folder in (
+                    (with_v, "thermal_with_potential"),
+                    (without_v, "thermal_without_potential"),
+                )
+            ]
         if comm.rank == 0:
-            rows.append(compare(name, static, athermal, a, b))
+            rows.append(compare(name, static, athermal, a, b, twins))
             r = rows[-1]
             print(
                 f"set ({name}): paired ΔL_disorder = {r['paired']:.3g} ± {r['paired_stderr']:.2g} "
@@ -143,7 +162,7 @@ def main(argv=None):
 # σ·√(CPU hours of the two runs): the cost of a target error scales with its square.
 
 
-def compare(name, static, athermal, with_v, without_v) -> dict:
+def compare(name, static, athermal, with_v, without_v, twins=None) -> dict:
     m_with, m_without = system_means(with_v), system_means(without_v)
     d = m_with - m_without
     k = d.size
@@ -153,7 +172,22 @@ def compare(name, static, athermal, with_v, without_v) -> dict:
     thermal_part = float(np.mean(m_without))
     kT = thermal_energy(static.environment.temperature)
     f = static.filament
-    return {
+    extra = {}
+    if twins is not None:
+        # Antithetic pairs: in linear response the cross term 2 u_T·u_d between the
+        # thermal and the disorder displacement changes sign with the noise and
+        # cancels in the mean of a pair; what is left is the disorder part itself.
+        d_twin = system_means(twins[0]) - system_means(twins[1])
+        anti = 0.5 * (d + d_twin)
+        twin_hours = hours + cpu_hours(twins[0]) + cpu_hours(twins[1])
+        extra = {
+            "antithetic": float(np.mean(anti)),
+            "antithetic_stderr": float(np.std(anti, ddof=1) / np.sqrt(k)),
+            "antithetic_stderr_per_cpu_hour": float(
+                np.std(anti, ddof=1) / np.sqrt(k) * np.sqrt(twin_hours)
+            ),
+        }
+    return extra | {
         "set": name,
         "tension": static.end_tension,
         "bending_stiffness": static.filament.bending_stiffness,

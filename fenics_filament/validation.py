@@ -79,6 +79,13 @@ def choice(value: Any, key: str, choices: tuple[str, ...]) -> str:
     return value
 
 
+def sign(value: Any, key: str) -> int:
+    """1 or −1 (an integer, not a bool)."""
+    if isinstance(value, bool) or value not in (1, -1):
+        raise SceneError(key, f"must be 1 or -1 (got {value!r})")
+    return int(value)
+
+
 def table(value: Any, key: str) -> dict:
     if not isinstance(value, dict):
         raise SceneError(key, f"must be a table (got {value!r})")

@@ -29,3 +29,24 @@ def test_bridge_halves_sum_and_have_the_right_law():
     deeper, _ = bridge_split(first, h / 2, 0, 0, 0, (0,))
     other, _ = bridge_split(first, h / 2, 0, 0, 0, (1,))
     assert not np.allclose(deeper, other)
+
+
+def test_antithetic_twin_negates_every_random_number():
+    """ensemble.noise_sign = -1: the increment, both bridge halves at every depth and the
+    soft-stiffness normals are exactly the negated ones of the same key (the twin samples
+    the negated Brownian path), and anything else is refused."""
+    import pytest
+
+    from fenics_filament.physics.noise import ThermalNoise
+
+    plus, minus = ThermalNoise(3, 2, 0.01, 7), ThermalNoise(3, 2, 0.01, 7, sign=-1)
+    dW_p, dW_m = plus.increment(5), minus.increment(5)
+    assert np.array_equal(dW_m, -dW_p) and np.any(dW_p != 0)
+    halves_p = plus.split(dW_p, 0.01, 5, (0, 1))
+    halves_m = minus.split(dW_m, 0.01, 5, (0, 1))
+    for p, m in zip(halves_p, halves_m, strict=True):
+        assert np.array_equal(m, -p)
+    assert np.allclose(sum(halves_m), dW_m)
+    assert np.array_equal(minus.stiffness_normals(5, (1,), 4), -plus.stiffness_normals(5, (1,), 4))
+    with pytest.raises(ValueError):
+        ThermalNoise(3, 2, 0.01, 7, sign=0)

@@ -200,6 +200,7 @@ class BrownianTask:
             scene.solver,
             coupling=self.coupling,
             seed=scene.ensemble.seed,
+            noise_sign=scene.ensemble.noise_sign,
             max_depth=scene.solver.max_substep_depth,
             scheme=scene.time.scheme,
         )

@@ -187,6 +187,9 @@ class Solver:
 class Ensemble:
     systems: int = 1
     seed: int = 0
+    #: −1: every thermal random number negated (the antithetic twin of the same run;
+    #: docs/dynamics.md, "Random streams").
+    noise_sign: int = 1
 
 
 @dataclass(frozen=True)
@@ -394,7 +397,11 @@ def scene_from_mapping(data: dict) -> Scene:
         Ensemble,
         tables.get("ensemble", {}),
         "ensemble",
-        {"systems": validate.positive_integer, "seed": validate.non_negative_integer},
+        {
+            "systems": validate.positive_integer,
+            "seed": validate.non_negative_integer,
+            "noise_sign": validate.sign,
+        },
     )
     output = _parse_simple(
         Output,

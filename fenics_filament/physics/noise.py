@@ -65,16 +65,24 @@ class ThermalNoise:
     of a (sub)step; nothing else in a run draws thermal noise.
     """
 
-    def __init__(self, seed: int, system: int, dt: float, size: int):
+    def __init__(self, seed: int, system: int, dt: float, size: int, sign: int = 1):
         self.seed, self.system, self.dt, self.size = int(seed), int(system), float(dt), int(size)
+        if sign not in (1, -1):
+            raise ValueError(f"sign: must be 1 or -1 (got {sign!r})")
+        self.sign = sign  # −1: the antithetic twin, every random number negated
 
     def increment(self, step: int) -> np.ndarray:
         """ΔW ~ N(0, dt I) of time step ``step``."""
-        return wiener_increment(self.seed, self.system, step, self.size, self.dt)
+        return self.sign * wiener_increment(self.seed, self.system, step, self.size, self.dt)
 
     def split(self, dW: np.ndarray, h: float, step: int, path: tuple[int, ...]):
-        """The two halves of the increment ``dW`` over a (sub)step ``h`` (Eq. (D8))."""
-        return bridge_split(dW, h, self.seed, self.system, step, path)
+        """The two halves of the increment ``dW`` over a (sub)step ``h`` (Eq. (D8)).
+
+        ``dW`` already carries the sign; the bridge's normal is negated with it, so
+        the twin's refined path is the negated refined path.
+        """
+        first, second = bridge_split(self.sign * dW, h, self.seed, self.system, step, path)
+        return self.sign * first, self.sign * second
 
     def stiffness_normals(self, step: int, path: tuple[int, ...], size: int) -> np.ndarray:
         """Standard normals of the soft-stiffness loads of (sub)step ``path`` of ``step`` (D14).
@@ -84,4 +92,5 @@ class ThermalNoise:
         ``implicit_euler_gibbs`` is an exact-in-law step of its own length.
         """
         code = int("1" + "".join(str(b) for b in path), 2)
-        return _generator(self.seed, (_STIFFNESS, self.system, step, code)).standard_normal(size)
+        generator = _generator(self.seed, (_STIFFNESS, self.system, step, code))
+        return self.sign * generator.standard_normal(size)

@@ -104,6 +104,7 @@ class OverdampedStepper:
     seed, system_index: the key of the thermal noise (``ensemble.seed`` and
         the system); :meth:`set_system` changes the system.
     max_depth: how many times a failed step may be bisected.
+    noise_sign: −1 negates every thermal random number (``ensemble.noise_sign``).
     scheme: ``"implicit_euler_gibbs"`` (Eq. (D14)), ``"midpoint"`` (the split midpoint,
         Eq. (D11)) or ``"implicit_euler"`` (Eq. (D1)).
     """
@@ -121,6 +122,7 @@ class OverdampedStepper:
         max_depth: int = 6,
         scheme: str = "implicit_euler_gibbs",
         name: str = "overdamped",
+        noise_sign: int = 1,
     ):
         self.system = system
         self.scheme = scheme
@@ -150,7 +152,9 @@ class OverdampedStepper:
         weights = fem.assemble_vector(fem.form((q[0] + q[1] + q[2]) * system.dx_nodal)).array
         self.node_weight = weights[self.th].copy()
         self.size = system.dof_count
-        self.noise = ThermalNoise(seed, system_index, dt, self.size) if self.kT > 0 else None
+        self.noise = (
+            ThermalNoise(seed, system_index, dt, self.size, noise_sign) if self.kT > 0 else None
+        )
         self.statistics = StepStatistics()
 
     def set_reference_tension(self) -> None:
