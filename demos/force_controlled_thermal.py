@@ -17,11 +17,14 @@
 #
 # with the standard error of the paired differences. The unpaired estimate (the same
 # runs, differences of the two ensemble means with independent errors) shows what
-# pairing buys, as an error bar per CPU-hour. Beside them: the athermal ensemble
-# (static equilibria, T = 0, the same realisations), the exact mode sum for the
-# sampled ensemble (`theory.ensemble`: linear response, which at these amplitudes is
-# exact, and independent of the thermal part), the paper's printed limits and its
-# simulation values.
+# pairing buys, as an error bar per CPU-hour. With ``--antithetic`` every system also
+# runs both ways on the negated noise (``ensemble.noise_sign = -1``) and each paired
+# difference is averaged with its twin's: that cancels the cross term between the
+# thermal and the disorder displacements, in linear response exactly. Beside them:
+# the athermal ensemble (static equilibria, T = 0, the same realisations), the exact
+# mode sum for the sampled ensemble (`theory.ensemble`: linear response, which at
+# these amplitudes is exact, and independent of the thermal part), the paper's
+# printed limits and its simulation values.
 #
 #     .venv/bin/python demos/force_controlled_thermal.py               # quick: ~14 min, 1 core
 #     .venv/bin/mpirun -n 2 .venv/bin/python demos/force_controlled_thermal.py     # ~8 min

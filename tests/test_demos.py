@@ -20,7 +20,7 @@ DEMOS = {
         *("--grid", "4"),
     ],
     "force_controlled_thermal.py": [
-        *("--sets", "b", "--systems", "2", "--steps", "300", "--burn-in", "100"),
+        *("--sets", "b", "--systems", "2", "--steps", "300", "--burn-in", "100", "--antithetic"),
     ],
     "mode_statistics.py": [
         *("--tensions", "5", "--systems", "2", "--steps", "120", "--every", "10"),
