@@ -36,7 +36,6 @@
 
 import argparse
 import csv
-import dataclasses
 import json
 import time
 from pathlib import Path
@@ -48,8 +47,9 @@ import numpy as np
 
 from fenics_filament import theory
 from fenics_filament.analysis.fits import power_law_fit
-from fenics_filament.analysis.references import athermal_reference, thermal_reference
+from fenics_filament.analysis.references import athermal_reference
 from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.io.output import write_json
 from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.units import thermal_energy
@@ -136,23 +136,21 @@ def theories(scene) -> dict:
     }
 
 
-def simulated(summary, scene) -> dict:
+def simulated(summary) -> dict:
     """The measured ⟨ΔL⟩ = ⟨−u_x(L0)⟩, and the same made comparable with the
     inextensible continuum: minus the elastic stretch of the static state of the end
     load (τL0/EA, 0.004 µm at 50 pN), plus the equilibrium ΔL of the bending modes
     n > N the mesh does not carry, at V0 = 0 (their pinning is negligible:
-    κ z_{N+1}⁴ ≫ the potential's curvature)."""
+    κ z_{N+1}⁴ ≫ the potential's curvature). Both come with the run's summary
+    (``theory.unresolved_modes``); without them (no chain reference) they are NaN."""
     el = summary["excess_length"]
-    free = thermal_reference(dataclasses.replace(scene, potential=None)) or {}
-    if {"continuum", "chain_gibbs", "static"} <= free.keys():
-        correction = free["continuum"] - free["chain_gibbs"] - free["static"]
-    else:  # no chain reference (too many dofs): report the raw mean, flagged by NaN
-        correction = float("nan")
+    unresolved = (summary.get("theory") or {}).get("unresolved_modes") or {}
+    static = unresolved.get("static", float("nan"))
     return {
         "mean": el["mean"],
         "stderr": el["stderr"],
-        "static_stretch": -free.get("static", float("nan")),
-        "mean_with_unresolved_modes": el["mean"] + correction,
+        "static_stretch": -static,
+        "mean_with_unresolved_modes": el.get("mean_with_unresolved_modes", float("nan")) - static,
         "systems": summary["scene"]["ensemble"]["systems"],
         "filaments": el["filaments"],
         "wall_time": summary["wall_time"],
@@ -179,7 +177,7 @@ def main(argv=None):
         else:
             summary = run_scene(scene, folder, comm, overwrite=True)
         if comm.rank == 0:
-            row = {"tension": tau, "scheme": scheme, **simulated(summary, scene), **theories(scene)}
+            row = {"tension": tau, "scheme": scheme, **simulated(summary), **theories(scene)}
             rows.append(row)
             print(
                 f"τ = {tau:g} pN ({scheme}): ΔL = {row['mean_with_unresolved_modes']:.4g} ± "
@@ -244,7 +242,7 @@ def write(rows, report, out: Path) -> None:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    (out / "excess_length_vs_tension.json").write_text(json.dumps(report, indent=1))
+    write_json(out / "excess_length_vs_tension.json", report)
     plot(rows, report, out / "excess_length_vs_tension.png")
     for name in ("csv", "json", "png"):
         print(f"wrote {out / f'excess_length_vs_tension.{name}'}")

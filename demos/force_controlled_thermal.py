@@ -35,7 +35,6 @@
 import argparse
 import csv
 import dataclasses
-import json
 from pathlib import Path
 
 import dolfinx_solver  # noqa: F401  (before dolfinx)
@@ -45,6 +44,7 @@ import numpy as np
 
 from fenics_filament.analysis.references import athermal_reference
 from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.io.output import write_json
 from fenics_filament.io.scene import Output, Time, load_scene
 from fenics_filament.theory import thermal_excess_length
 from fenics_filament.units import thermal_energy
@@ -223,7 +223,7 @@ def write(rows, out: Path) -> None:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    (out / "force_controlled_thermal.json").write_text(json.dumps(rows, indent=1))
+    write_json(out / "force_controlled_thermal.json", rows)
     plot(rows, out / "force_controlled_thermal.png")
     for ext in ("csv", "json", "png"):
         print(f"wrote {out / f'force_controlled_thermal.{ext}'}")

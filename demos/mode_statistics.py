@@ -33,7 +33,6 @@
 
 import argparse
 import csv
-import json
 from pathlib import Path
 
 import dolfinx_solver  # noqa: F401  (before dolfinx)
@@ -44,6 +43,7 @@ import numpy as np
 from fenics_filament import theory
 from fenics_filament.analysis import shapes
 from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.io.output import write_json
 from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.theory import ensemble as theory_ensemble
@@ -136,23 +136,18 @@ def predict(scene, n_modes: int, x1, separations):
     f, p = scene.filament, scene.potential
     L0, kappa, tau = f.length, f.bending_stiffness, scene.end_tension
     kT = thermal_energy(scene.environment.temperature)
-    n = np.arange(1, n_modes + 1)
+    # Every mode the mesh carries (the correlation sums them all: the short ones add to
+    # G(0)); the energy spectrum shows the first n_modes of them.
+    n = np.arange(1, max(n_modes, f.elements) + 1)
     z = n * np.pi / L0
-    stiffness = kappa * z**4 + tau * z**2
     thermal = theory.thermal_mode_variance(n, L0, kappa, tau, kT)
     lines = [f.line_y(i) for i in range(f.count)]
     force = np.mean(
-        [theory_ensemble.force_mode_variance(p, L0, n_modes, y, f.origin[0]) for y in lines], axis=0
+        [theory_ensemble.force_mode_variance(p, L0, n.size, y, f.origin[0]) for y in lines], axis=0
     )
-    disorder = force / stiffness**2
-    # The correlation sums every mode the mesh carries (the short ones add to G(0)).
-    n_all = f.elements
-    z_all = np.arange(1, n_all + 1) * np.pi / L0
-    all_thermal = theory.thermal_mode_variance(np.arange(1, n_all + 1), L0, kappa, tau, kT)
-    all_force = np.mean(
-        [theory_ensemble.force_mode_variance(p, L0, n_all, y, f.origin[0]) for y in lines], axis=0
-    )
-    all_u2 = all_thermal + all_force / (kappa * z_all**4 + tau * z_all**2) ** 2
+    disorder = force / (kappa * z**4 + tau * z**2) ** 2
+    all_u2 = thermal[: f.elements] + disorder[: f.elements]
+    thermal, disorder, z = thermal[:n_modes], disorder[:n_modes], z[:n_modes]
     crossing = np.flatnonzero(disorder < thermal)
     return {
         "u2_thermal": thermal,
@@ -219,8 +214,7 @@ def write(results, out: Path) -> None:
                 start=1,
             ):
                 w.writerow([r["tension"], n, *row])
-    as_lists = [{k: np.asarray(v).tolist() for k, v in r.items()} for r in results]
-    (out / "mode_statistics.json").write_text(json.dumps(as_lists, indent=1))
+    write_json(out / "mode_statistics.json", results)  # arrays as lists, NaN as "nan"
     plot(results, out / "mode_statistics.png")
     for ext in ("csv", "json", "png"):
         print(f"wrote {out / f'mode_statistics.{ext}'}")

@@ -192,8 +192,10 @@ def unresolved_modes(scene: Scene, reference: dict | None = None) -> dict | None
     f = scene.filament
     out = {
         "correction": ref["continuum"] - ref["chain_gibbs"],
+        "static": ref["static"],
         "note": "continuum - chain_gibbs at V0 = 0: the equilibrium <ΔL> of the modes n > N "
-        "the mesh does not carry; excess_length.mean_with_unresolved_modes adds it",
+        "the mesh does not carry; excess_length.mean_with_unresolved_modes adds it; static: "
+        "the ΔL of the static state of the end loads (its elastic stretch), in both",
     }
     if scene.potential is not None:
         z = (f.elements + 1) * np.pi / f.length

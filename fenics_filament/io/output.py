@@ -30,7 +30,7 @@ def _jsonable(value):
     return value
 
 
-def write_json(path: str | Path, data: dict) -> None:
+def write_json(path: str | Path, data: dict | list) -> None:
     """Write ``data`` as JSON atomically (a crash never leaves half a file)."""
     path = Path(path)
     tmp = path.with_suffix(path.suffix + ".tmp")
