@@ -13,8 +13,8 @@ Invariants, wherever they apply:
 
 - **bc**: the Dirichlet constraints hold exactly in the final state (pinned
   ends at their support, the roller at y = 0, a clamp's rotation 0);
-- **finite**: no NaN or inf in any file the run wrote (HDF5 series, XDMF
-  data, summary numbers);
+- **finite**: no NaN or inf in any HDF5 dataset the run wrote (time series,
+  XDMF data), nor in the summary's ⟨ΔL⟩;
 - **ΔL**: ⟨ΔL⟩ within 4 of its error bars of the exact statistics of the
   scheme on the linearised FE chain (``theory.deviation_in_stderr``), where
   the summary has one (no potential, a plateaued error bar);
@@ -355,11 +355,14 @@ def _finite_outputs(out: Path) -> bool:
         with h5py.File(h5, "r") as f:
             if f.visititems(finite):
                 return False
-    for js in out.rglob("*.json"):
-        text = js.read_text()
-        for token in ("Infinity", "-Infinity"):
-            if token in text:
-                return False
+    # The JSON files are written by io.output.write_json, which spells a non-finite
+    # float as a string ("nan" is legitimate there: an error bar of one sample), so
+    # the number a run is for is checked instead: ⟨ΔL⟩ of the summary.
+    summary = out / "summary.json"
+    if summary.exists():
+        mean = json.loads(summary.read_text()).get("excess_length", {}).get("mean")
+        if mean is not None and not (isinstance(mean, int | float) and math.isfinite(mean)):
+            return False
     return True
 
 
