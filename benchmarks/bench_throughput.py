@@ -30,6 +30,7 @@ Prints Markdown; writes docs/throughput.md and docs/figures/throughput.png
 """
 
 import argparse
+import dataclasses
 import json
 import os
 import resource
@@ -46,13 +47,14 @@ from petsc4py import PETSc
 import numpy as np
 from scipy.linalg import lapack
 
+from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.io.scene import brownian_solver, scene_from_mapping
 from fenics_filament.physics.overdamped import OverdampedStepper
 from fenics_filament.physics.static import solve_static
 from fenics_filament.physics.trajectory import Trajectory
-from fenics_filament.potentials import sample_field
+from fenics_filament.potentials import brownian_evaluation, sample_field
 
 ROOT = Path(__file__).resolve().parents[1]
 DT = 0.01
@@ -61,8 +63,10 @@ SPACING = 10.0
 
 #: The potentials: none, the paper's force-controlled set (demos/scenes/
 #: force_controlled_tension.toml: V0 = 1/256² pN, ξ = 1 µm, 40 × 160 modes) and the
-#: paper's exponential one (V0 = 0.175 pN, ξ = 1.6 µm, 43 × 72 = 3096 modes), both
-#: `direct` evaluation, in a sine box covering the filaments (see :func:`box`).
+#: paper's exponential one (V0 = 0.175 pN, ξ = 1.6 µm, 43 × 72 = 3096 modes), with the
+#: default evaluation (``auto``: what ``fenics-filament run`` resolves it to, recorded
+#: per row), the exponential one also with the exact ``direct`` series, in a sine box
+#: covering the filaments (see :func:`box`).
 POTENTIALS = {
     "none": None,
     "force_controlled": {
@@ -76,6 +80,13 @@ POTENTIALS = {
         "amplitude": 0.175,
         "correlation_length": 1.6,
         "modes": [43, 72],
+    },
+    "exponential_direct": {
+        "kind": "exponential",
+        "amplitude": 0.175,
+        "correlation_length": 1.6,
+        "modes": [43, 72],
+        "evaluation": "direct",
     },
 }
 
@@ -95,35 +106,42 @@ def scene_for(elements: int, count: int, potential: str = "none", steps: int = 1
         "ensemble": {"systems": systems, "seed": 1},
     }
     if POTENTIALS[potential] is not None:
-        table["potential"] = {
-            **POTENTIALS[potential],
-            **box(count),
-            "seed": 7,
-            "evaluation": "direct",
-        }
+        table["potential"] = {**POTENTIALS[potential], **box(count), "seed": 7}
     return scene_from_mapping(table)
 
 
-def build(elements: int, count: int, potential: str = "none"):
-    """(stepper, start state) as the Brownian task builds them (static start, realisation 0)."""
+def build(elements: int, count: int, potential: str = "none", solver=None, ordering=None):
+    """(stepper, start state) as the Brownian task builds them (static start, realisation 0).
+
+    The Newton settings are the run's (``io.scene.brownian_solver``: the thermal step
+    test) unless ``solver`` (a :class:`Solver`) is given; the potential's ``auto``
+    evaluation is resolved as the run resolves it (``stepper.evaluation``).
+    ``ordering``: the LU ordering instead of the default (``natural``), e.g. ``nd``.
+    """
     scene = scene_for(elements, count, potential)
     system = FilamentSystem(scene.filament, scene.supports)
     solve_static(system, scene.solver, name="throughput_start")
     start = system.w.x.array.copy()
     coupling = None
+    evaluation = None
     if scene.potential is not None:
-        coupling = PotentialCoupling(system, sample_field(scene.potential, 0))
+        resolved = brownian_evaluation(scene.potential)
+        evaluation = resolved.evaluation
+        coupling = PotentialCoupling(system, sample_field(resolved, 0))
     stepper = OverdampedStepper(
         system,
         scene.environment,
         scene.drag,
         DT,
-        scene.solver,
+        brownian_solver(scene) if solver is None else solver,
         coupling=coupling,
         seed=scene.ensemble.seed,
         max_depth=scene.solver.max_substep_depth,
         scheme=scene.time.scheme,
     )
+    stepper.evaluation = evaluation
+    if ordering is not None:
+        stepper.problem.solver.getKSP().getPC().setFactorOrdering(ordering)
     return stepper, start
 
 
@@ -205,6 +223,87 @@ def marginal(stepper, start, target: float, repeats: int, warm: int = 20, n_max:
         "failed": failed,
         "pilot": pilot,
     }
+
+
+# -- what the Newton step test and the LU ordering cost -------------------------------
+
+#: (label, Solver changes) of the tolerance comparison; the first is the reference.
+TOLERANCES = (
+    ("tight: rtol 1e-10, no step test", {"rtol": 1e-10, "xtol_thermal": 0.0}),
+    ("rtol 1e-6 (the previous main job)", {"xtol_thermal": 0.0}),
+    ("rtol 1e-6 + xtol_thermal 0.01 (default)", {}),
+    ("rtol 1e-6 + xtol_thermal 0.03", {"xtol_thermal": 0.03}),
+    ("rtol 1e-6 + xtol_thermal 0.1", {"xtol_thermal": 0.1}),
+)
+
+
+def newton_tolerance_error(elements: int, count: int, steps: int) -> list[dict]:
+    """Paired runs (same start, same noise) under each of :data:`TOLERANCES`.
+
+    Per setting: Newton its/step, wall per step, the effective ``xtol``, and the
+    error against the tight reference: mean of ΔL − ΔL_tight over all filament-steps
+    (the bias the setting puts into ⟨ΔL⟩), in units of the reference's own standard
+    error of ⟨ΔL⟩ (block averaging per filament, combined), and max |ΔL − ΔL_tight|
+    over the trajectory in units of std ΔL.
+    """
+    scene = scene_for(elements, count)
+    rows, reference = [], None
+    for label, changes in TOLERANCES:
+        changed = dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, **changes))
+        params = brownian_solver(changed)
+        stepper, start = build(elements, count, solver=params)
+        set_state(stepper, start)
+        series = np.empty((steps, count))
+        t0 = time.perf_counter()
+        for k in range(steps):
+            stepper.step(k)
+            series[k] = stepper.system.excess_length()
+        wall = time.perf_counter() - t0
+        row = {
+            "label": label,
+            "count": count,
+            "steps": steps,
+            "xtol": params.xtol,
+            "its_per_step": stepper.statistics.newton_iterations / steps,
+            "s_per_step": wall / steps,
+        }
+        if reference is None:
+            reference = series
+            errors = [mean_and_error(series[:, i])["stderr"] for i in range(count)]
+            row["stderr_mean"] = float(np.sqrt(np.sum(np.square(errors)))) / count
+            row["std"] = float(series.std())
+            row["mean"] = float(series.mean())
+        diff = series - reference
+        row["bias"] = float(diff.mean())
+        row["bias_in_stderr"] = row["bias"] / rows[0]["stderr_mean"] if rows else 0.0
+        row["max_in_std"] = float(np.abs(diff).max() / (rows[0]["std"] if rows else row["std"]))
+        rows.append(row)
+        print(f"  tolerance {label}: {row['its_per_step']:.2f} its", file=sys.stderr, flush=True)
+        del stepper
+    return rows
+
+
+def lu_ordering(configs, target, repeats) -> list[dict]:
+    """Fill-in and marginal time per step of the natural (default) and PETSc's nd LU ordering."""
+    rows = []
+    for elements, count in configs:
+        for ordering in ("natural", "nd"):
+            stepper, start = build(elements, count, ordering=ordering)
+            m = marginal(stepper, start, target, repeats)
+            A = stepper.problem.solver.getJacobian()[0]
+            factor = stepper.problem.solver.getKSP().getPC().getFactorMatrix()
+            rows.append(
+                {
+                    "elements": elements,
+                    "count": count,
+                    "ordering": ordering,
+                    "matrix_nonzeros": int(A.getInfo()["nz_used"]),
+                    "factor_nonzeros": int(factor.getInfo()["nz_used"]),
+                    **m,
+                }
+            )
+            del stepper
+    return rows
 
 
 # -- breakdown ---------------------------------------------------------------------
@@ -576,17 +675,53 @@ def markdown(results, command: str) -> str:
     add("")
     add("### Throughput (marginal cost, after 20 warm-up steps)\n")
     add(
-        "| potential | elements | filaments | Newton its/step | ms/step | ms/filament-step "
-        "| filament-steps/s | ÷ floor | ÷ (its × floor) | n1, n2 |"
+        "| potential | evaluation | elements | filaments | Newton its/step | ms/step "
+        "| ms/filament-step | filament-steps/s | ÷ floor | ÷ (its × floor) | n1, n2 |"
     )
-    add("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+    add("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
     for r in results["configs"]:
         per = r["s_per_step"] / r["count"]
         add(
-            f"| {r['potential']} | {r['elements']} | {r['count']} | {r['its_per_step']:.2f} "
+            f"| {r['potential']} | {r.get('evaluation', 'direct')} | {r['elements']} "
+            f"| {r['count']} | {r['its_per_step']:.2f} "
             f"| {1e3 * r['s_per_step']:.2f} | {1e3 * per:.3f} | {1 / per:.0f} "
             f"| {per / r['floor']:.0f} | {per / (r['floor'] * r['its_per_step']):.0f} "
             f"| {r['n1']}, {r['n2']} |"
+        )
+    add("")
+    add("### The Newton step test: iterations saved and the error they cost\n")
+    tol = results["tolerance"]
+    ref = tol[0]
+    add(
+        "Paired runs from the same static start with the same noise (400 elements × "
+        f"{ref['count']} filaments, {ref['steps']} steps, τ = 1 pN, Δt = 0.01 s); "
+        "bias = mean of ΔL − ΔL_tight over every filament-step, "
+        f"in units of the tight run's own standard error of ⟨ΔL⟩ "
+        f"({ref['stderr_mean']:.2e} µm; ⟨ΔL⟩ = {ref['mean']:.5f} µm); the effective "
+        "xtol = max(solver.xtol, solver.xtol_thermal × rms thermal tangent turn per step).\n"
+    )
+    add(
+        "| Newton settings | xtol | its/step | ms/step | bias [µm] | bias / SE "
+        "| max \\|dΔL\\| / σ(ΔL) |"
+    )
+    add("|---|---:|---:|---:|---:|---:|---:|")
+    for r in tol:
+        add(
+            f"| {r['label']} | {r['xtol']:.1e} | {r['its_per_step']:.2f} "
+            f"| {1e3 * r['s_per_step']:.2f} | {r['bias']:.1e} | {r['bias_in_stderr']:.1e} "
+            f"| {r['max_in_std']:.1e} |"
+        )
+    add("")
+    add("### LU ordering: fill-in and time per step\n")
+    add(
+        "| elements | filaments | ordering | nonzeros of J | of its LU factor | its/step "
+        "| ms/step |"
+    )
+    add("|---:|---:|---|---:|---:|---:|---:|")
+    for r in results["ordering"]:
+        add(
+            f"| {r['elements']} | {r['count']} | {r['ordering']} | {r['matrix_nonzeros']} "
+            f"| {r['factor_nonzeros']} | {r['its_per_step']:.2f} | {1e3 * r['s_per_step']:.3f} |"
         )
     add("")
     add("### One step, split (instrumented throw-away stepper; ms per step)\n")
@@ -817,7 +952,15 @@ def run(args):
     for potential, elements, count in configs:
         stepper, start = build(elements, count, potential)
         m = marginal(stepper, start, target * (1 if count < 50 else 1.5), repeats)
-        rows.append({"potential": potential, "elements": elements, "count": count, **m})
+        rows.append(
+            {
+                "potential": potential,
+                "evaluation": stepper.evaluation or "—",
+                "elements": elements,
+                "count": count,
+                **m,
+            }
+        )
         rows[-1]["floor"] = floor(elements)
         print(
             f"  {potential:16s} {elements:5d} el × {count:3d}: {1e3 * m['s_per_step']:.3f} ms/step,"
@@ -827,6 +970,11 @@ def run(args):
         )
         del stepper
     results["configs"] = rows
+
+    results["tolerance"] = newton_tolerance_error(400, 1 if quick else 5, 100 if quick else 400)
+    results["ordering"] = lu_ordering(
+        [(400, 1)] if quick else [(400, 1), (400, 5), (40, 50)], target, repeats
+    )
 
     scan = []
     for elements in el_scan:

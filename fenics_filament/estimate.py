@@ -36,7 +36,9 @@ so, per rank:
   38 B at 8×8, 50 B at 64×64 and ≥ 50 B at 256×256 — ≥ 2.39 GB, stopped
   after 3 min —, 80 002 nodes); the
   gridded evaluations hold the sampled grid (:data:`BYTES_PER_GRID_POINT`
-  per point of ``potential.grid_intervals()``, over the period);
+  per point of ``potential.grid_intervals()``, over the period), ``hermite_table``
+  its table (``patches.table_bytes``); ``auto`` is resolved as the run resolves it
+  (``direct`` in static solves, ``potentials.brownian_evaluation`` in Brownian runs);
 - **the thermal reference** (``analysis.references.thermal_reference``, run
   once after the last step on rank 0 for every Brownian scene at T > 0 whose
   supports fix the rigid motions): sparse, banded solves for the linearised
@@ -66,6 +68,8 @@ from pathlib import Path
 
 from fenics_filament.io.console import nothing_to_compute
 from fenics_filament.io.scene import fixes_rigid_motion
+from fenics_filament.potentials import brownian_evaluation, sample_field
+from fenics_filament.potentials.patches import table_bytes
 from fenics_filament.theory.thermal import MAX_CHAIN_DOFS
 
 MB = 1024**2
@@ -154,13 +158,26 @@ def _needs_reference(scene) -> bool:
     )
 
 
+def _evaluation(scene) -> str | None:
+    """The evaluation the run will use: ``auto`` resolved as the tasks resolve it."""
+    p = scene.potential
+    if p is None:
+        return None
+    if p.evaluation != "auto":
+        return p.evaluation
+    return brownian_evaluation(p).evaluation if scene.time is not None else "direct"
+
+
 def _potential_bytes(scene) -> float:
     p = scene.potential
     if p is None:
         return 0.0
     nodes = (scene.filament.elements + 1) * scene.filament.count
-    if p.evaluation == "direct":
+    evaluation = _evaluation(scene)
+    if evaluation == "direct":
         return float(BYTES_PER_NODE_MODE * nodes * sum(p.modes))
+    if evaluation == "hermite_table":
+        return float(table_bytes(sample_field(p, 0)))
     try:
         nx, ny = p.grid_intervals()
     except Exception:  # noqa: BLE001  (an estimate never fails a check)
@@ -190,7 +207,7 @@ def estimate(scene, ranks: int = 1) -> Estimate:
     busiest = math.ceil(systems / max(ranks, 1))
     if mode == "brownian":
         per_step = SECONDS_PER_ELEMENT_STEP * elements
-        if scene.potential is not None and scene.potential.evaluation == "direct":
+        if _evaluation(scene) == "direct":
             nodes = (f.elements + 1) * f.count
             per_step += SECONDS_PER_NODE_MODE_STEP * nodes * sum(scene.potential.modes)
         seconds = per_step * steps * busiest

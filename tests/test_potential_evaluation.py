@@ -3,7 +3,12 @@
 import numpy as np
 import pytest
 
-from fenics_filament.potentials import EVALUATIONS, PotentialParameters, sample_field
+from fenics_filament.potentials import (
+    EVALUATIONS,
+    PotentialParameters,
+    brownian_evaluation,
+    sample_field,
+)
 from fenics_filament.potentials.spectra import periodic_wavenumbers, sine_wavenumbers
 
 CASES = [
@@ -101,7 +106,7 @@ TOLERANCES = {  # max error relative to max |V|, |∇V|, |∇∇V|, default grid
 }
 
 
-@pytest.mark.parametrize("method", [m for m in EVALUATIONS if m != "direct"])
+@pytest.mark.parametrize("method", [m for m in EVALUATIONS if m not in ("direct", "auto")])
 @pytest.mark.parametrize(("boundary", "kind"), CASES)
 def test_gridded_methods_against_direct(method, boundary, kind):
     field = sample_field(params_for(boundary, kind), realisation=1)
@@ -246,3 +251,24 @@ def test_hermite_table_boundaries_sine_odd_and_periodic():
     shifted = pts + np.array(periodic.params.box) * [3, -2]
     for a, b in zip(periodic.evaluate(shifted), periodic.evaluate(pts), strict=True):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+
+
+def test_auto_evaluation_is_the_exact_series_and_brownian_runs_resolve_it():
+    """``auto`` (the default) evaluates the exact series; a Brownian run takes the table
+    where it meets its 1e-6 ∇V target (the paper's exponential field) and keeps the
+    series where the memory cap stops it short (the paper's force-controlled set,
+    whose ∇V spectrum falls only like 1/k)."""
+    paper = PotentialParameters(seed=4, **PAPER_EXPONENTIAL)
+    assert paper.evaluation == "auto"
+    field = sample_field(paper, realisation=1)
+    pts = np.random.default_rng(2).uniform([-5.0, -5.0], [26.5, 41.0], (200, 2))
+    for a, e in zip(field.evaluate(pts), field.evaluate(pts, method="direct"), strict=True):
+        np.testing.assert_array_equal(a, e)
+    assert brownian_evaluation(paper).evaluation == "hermite_table"
+    force = PotentialParameters(
+        kind="force_controlled", amplitude=1 / 256**2, correlation_length=1.0,
+        box=[5.0, 20.0], modes=[32, 128], seed=1,
+    )  # fmt: skip
+    assert brownian_evaluation(force).evaluation == "direct"
+    chosen = PotentialParameters(seed=4, evaluation="direct", **PAPER_EXPONENTIAL)
+    assert brownian_evaluation(chosen) is chosen

@@ -33,12 +33,12 @@ from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.system import FilamentSystem, filament_results
 from fenics_filament.io.field_output import write_field_outputs
 from fenics_filament.io.output import BeamWriter
-from fenics_filament.io.scene import Scene
+from fenics_filament.io.scene import Scene, brownian_solver
 from fenics_filament.physics.athermal import CoupledStaticSolver, system_result
 from fenics_filament.physics.overdamped import OverdampedStepper, StepFailure, StepStatistics
 from fenics_filament.physics.static import solve_static
 from fenics_filament.physics.trajectory import Trajectory
-from fenics_filament.potentials import sample_field
+from fenics_filament.potentials import brownian_evaluation, sample_field
 
 
 class Interrupted(Exception):
@@ -180,9 +180,17 @@ class BrownianTask:
     def __init__(self, scene: Scene, out):
         self.scene, self.out, self.systems = scene, out, scene.ensemble.systems
         self._stepper = None
+        self._potential = None
 
     def units(self, k: int) -> int:
         return self.scene.time.steps
+
+    @property
+    def potential(self):
+        """The scene's potential, ``evaluation = "auto"`` resolved (``brownian_evaluation``)."""
+        if self._potential is None and self.scene.potential is not None:
+            self._potential = brownian_evaluation(self.scene.potential)
+        return self._potential
 
     def _build(self):
         scene = self.scene
@@ -191,13 +199,13 @@ class BrownianTask:
         self.start = system.w.x.array.copy()
         self.coupling = None
         if scene.potential is not None:
-            self.coupling = PotentialCoupling(system, sample_field(scene.potential, 0))
+            self.coupling = PotentialCoupling(system, sample_field(self.potential, 0))
         self._stepper = OverdampedStepper(
             system,
             scene.environment,
             scene.drag,
             scene.time.dt,
-            scene.solver,
+            brownian_solver(scene),
             coupling=self.coupling,
             seed=scene.ensemble.seed,
             noise_sign=scene.ensemble.noise_sign,
@@ -213,7 +221,7 @@ class BrownianTask:
         system = stepper.system
         paths = ctx.paths(k)
         if self.coupling is not None:
-            self.coupling.set_field(sample_field(scene.potential, k))
+            self.coupling.set_field(sample_field(self.potential, k))
         start_wall = time.perf_counter()
         trajectory = Trajectory(stepper, k, scene.time.steps, self.start)
         snap = ctx.checkpoint(k)
@@ -301,6 +309,9 @@ class BrownianTask:
 
     def summarise(self, results: list[dict]) -> dict:
         summary = combine_brownian(results, self.scene)
+        summary["newton"]["xtol"] = brownian_solver(self.scene).xtol
+        if self.potential is not None:
+            summary["potential_evaluation"] = self.potential.evaluation
         try:  # after the whole run: a failing reference must never cost the summary
             reference = thermal_reference(self.scene)
         except Exception as exc:  # noqa: BLE001

@@ -37,7 +37,13 @@ _REASONS = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinsta
 
 
 def snes_options(params: Solver) -> dict:
-    """Newton with full steps and a direct (LU) linear solve."""
+    """Newton with full steps and a direct (LU) linear solve in the natural ordering.
+
+    The dofs of a filament are numbered along it, (u_x, u_y, θ) per node, so the
+    Newton matrix is banded (half-bandwidth 5) in its own order: LU in the
+    natural ordering makes no fill-in, where PETSc's default nested dissection
+    adds 64 % more nonzeros (docs/throughput.md).
+    """
     return {
         "snes_type": "newtonls",
         "snes_linesearch_type": "basic",
@@ -48,6 +54,7 @@ def snes_options(params: Solver) -> dict:
         "snes_divergence_tolerance": "unlimited",
         "ksp_type": "preonly",
         "pc_type": "lu",
+        "pc_factor_mat_ordering_type": "natural",
     }
 
 

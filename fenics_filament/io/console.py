@@ -122,6 +122,8 @@ def _brownian(summary: dict) -> list[str]:
     newton = _newton_line(summary.get("newton") or {})
     if newton:
         lines.append(newton)
+    if "potential_evaluation" in summary:
+        lines.append(f"  potential_evaluation = {summary['potential_evaluation']}")
     bad = el.get("filaments_without_plateau", 0)
     if bad:
         steps = steps_for_plateau(summary.get("filaments", []), el.get("averaged_steps", 0))
@@ -146,6 +148,8 @@ def _newton_line(newton: dict) -> str:
     if not newton.get("steps"):
         return ""
     parts = [f"{newton.get('iterations_per_step', 0):.1f} iterations per step"]
+    if "xtol" in newton:
+        parts[0] += f" (a step below newton.xtol = {newton['xtol']:.1e} converged)"
     refined = newton.get("refined_steps", 0)
     if refined:
         how = [f"{newton.get('continued_solves', 0)} solves with the thermal loads ramped in"]

@@ -175,6 +175,10 @@ class Solver:
     rtol: float = 1e-10
     atol: float = 1e-12  # residual norm [pN] that counts as converged
     xtol: float = 1e-12  # Newton step (max norm, µm and rad) that counts as converged
+    #: Brownian runs at T > 0: a Newton step below this fraction of the rms thermal
+    #: turn of the tangent per step (Eq. D16, :func:`tangent_step`) also counts as
+    #: converged (0: off). The error left is of the step's square (docs/throughput.md).
+    xtol_thermal: float = 0.01
     max_iterations: int = 50
     tangent: str = "mip"  # Newton tangent: "mip" (independent section forces) or "consistent"
     load_increments: int = 1  # initial number of load increments (static)
@@ -385,6 +389,7 @@ def scene_from_mapping(data: dict) -> Scene:
             "rtol": validate.positive,
             "atol": validate.positive,
             "xtol": validate.positive,
+            "xtol_thermal": validate.non_negative,
             "max_iterations": validate.positive_integer,
             "load_increments": validate.positive_integer,
             "max_bisections": validate.non_negative_integer,
@@ -459,6 +464,22 @@ def tangent_step(scene: Scene, dt: float | None = None) -> float:
         f.length, f.bending_stiffness, tension, thermal_energy(scene.environment.temperature),
         zeta_perp, scene.time.dt if dt is None else dt, f.elements,
     )  # fmt: skip
+
+
+def brownian_solver(scene: Scene) -> Solver:
+    """The Newton settings a Brownian run of ``scene`` uses: ``solver`` with the thermal step test.
+
+    ``solver.xtol`` is raised to ``solver.xtol_thermal`` × :func:`tangent_step` (the
+    rms thermal turn of the tangent per step) at T > 0: Newton stops once its step
+    is that small a fraction of the motion the noise makes, an error of the order
+    of its square (measured in docs/throughput.md: 5.2 → 4.4 iterations per step
+    at the main job's Δt for a ⟨ΔL⟩ change of 1.4e-4 of its error bar).
+    """
+    params = scene.solver
+    if scene.is_static or scene.environment.temperature <= 0 or params.xtol_thermal <= 0:
+        return params
+    xtol = max(params.xtol, params.xtol_thermal * tangent_step(scene))
+    return dataclasses.replace(params, xtol=xtol)
 
 
 def _check_step_size(scene: Scene) -> None:
@@ -547,8 +568,9 @@ def default_scene() -> Scene:
 #: tension τ = 1 pN; ⟨ΔL⟩ after burn-in is compared in summary.json with the
 #: exact implicit-Euler statistics of the same FE chain and with the
 #: continuum equipartition value. Newton's rtol = 1e-6 is matched to the
-#: noise: 4.3 instead of 5.7 iterations per step for an error of 4e-9 standard
-#: deviations in the ΔL trajectory (docs/benchmarks.md).
+#: noise (docs/benchmarks.md), and with the thermal step test
+#: (``solver.xtol_thermal``, docs/dynamics.md) the run takes 5.0 iterations per
+#: step instead of 5.8.
 MAIN_SCENE = {
     "filament": {"count": 5, "spacing": 10.0},
     "supports": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},

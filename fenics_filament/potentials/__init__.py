@@ -11,7 +11,11 @@ from fenics_filament.potentials.parameters import (
     KINDS,
     PotentialParameters,
 )
-from fenics_filament.potentials.sampling import realisation_rng, sample_field
+from fenics_filament.potentials.sampling import (
+    brownian_evaluation,
+    realisation_rng,
+    sample_field,
+)
 
 __all__ = [
     "BOUNDARIES",
@@ -21,6 +25,7 @@ __all__ = [
     "GridSample",
     "PotentialParameters",
     "RandomField",
+    "brownian_evaluation",
     "realisation_rng",
     "sample_field",
 ]

@@ -149,7 +149,7 @@ class RandomField:
         method = self.params.evaluation if method is None else method
         if method not in EVALUATIONS:
             raise ValueError(f"unknown evaluation {method!r}; one of {EVALUATIONS}")
-        return method
+        return "direct" if method == "auto" else method
 
     @functools.cached_property
     def _coefficients(self) -> np.ndarray:

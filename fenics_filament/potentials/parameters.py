@@ -24,13 +24,18 @@ KINDS = ("energy_controlled", "force_controlled", "exponential")
 BOUNDARIES = ("sine", "periodic")
 
 #: Evaluation methods of :class:`RandomField` (measured in docs/benchmarks.md).
-#: ``hermite_table``: docs/field_evaluation.md.
-EVALUATIONS = ("direct", "spectral_hermite", "grid_fd_bilinear", "hermite_table")
+#: ``hermite_table``: docs/field_evaluation.md. ``auto``: ``direct`` in static and
+#: athermal solves (tens of evaluations per realisation: a table would cost more
+#: than it saves); a Brownian run resolves it per scene to ``hermite_table`` when
+#: the table of realisation 0 meets the 1e-6 relative ∇V target within the memory
+#: cap, else ``direct`` (:func:`brownian_evaluation`).
+EVALUATIONS = ("auto", "direct", "spectral_hermite", "grid_fd_bilinear", "hermite_table")
 #: Upper bound on the number of amplitudes Mx·My (memory and cost per evaluation).
 MAX_MODES = 2**20
 
-#: Default evaluation: chosen from the benchmark table in docs/benchmarks.md.
-DEFAULT_EVALUATION = "direct"
+#: Default evaluation: chosen from the benchmark tables in docs/field_evaluation.md
+#: and docs/throughput.md.
+DEFAULT_EVALUATION = "auto"
 
 #: Default grid resolution of the gridded methods: points per shortest wavelength.
 DEFAULT_POINTS_PER_WAVELENGTH = 16
@@ -87,7 +92,8 @@ class PotentialParameters:
     ``origin``
         [x0, y0], the lower-left corner of the box in scene coordinates.
     ``evaluation``
-        Default method of :meth:`RandomField.evaluate`, one of :data:`EVALUATIONS`.
+        Default method of :meth:`RandomField.evaluate`, one of :data:`EVALUATIONS`
+        (``auto``: see there).
     ``grid``
         [Nx, Ny] grid intervals per box side for the gridded methods; ``None``
         chooses :data:`DEFAULT_POINTS_PER_WAVELENGTH` points per shortest wavelength

@@ -10,10 +10,13 @@ ranks is the same for any number of ranks.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from fenics_filament.potentials.field import RandomField
 from fenics_filament.potentials.parameters import PotentialParameters
+from fenics_filament.potentials.patches import table_meets_target
 from fenics_filament.potentials.spectra import (
     periodic_amplitude_variance,
     sine_amplitude_variance,
@@ -48,3 +51,20 @@ def sample_field(params: PotentialParameters, realisation: int = 0) -> RandomFie
     return RandomField(
         params=params, amplitudes=sample_amplitudes(params, rng), realisation=realisation
     )
+
+
+def brownian_evaluation(params: PotentialParameters) -> PotentialParameters:
+    """``params`` with ``evaluation = "auto"`` resolved for a Brownian run.
+
+    A run evaluates the field a few times per step for thousands of steps, so the
+    table (built once per realisation, 40–800 ms) pays for itself: ``hermite_table``
+    when realisation 0's table meets its 1e-6 relative ∇V target within the memory
+    cap (the paper's exponential potential: 19 µs instead of 0.5 ms per evaluation
+    at 401 nodes, docs/field_evaluation.md), else the exact ``direct`` series (e.g.
+    the paper's force-controlled sets, whose 1/k gradient spectrum would need
+    ~0.4 GB for 1e-6). Any other ``evaluation`` is returned as it is.
+    """
+    if params.evaluation != "auto":
+        return params
+    table = table_meets_target(sample_field(params, 0))
+    return dataclasses.replace(params, evaluation="hermite_table" if table else "direct")
