@@ -30,6 +30,7 @@ from fenics_filament.fe.problem import free_dofs, overdamped_problem
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.forms import overdamped as forms_overdamped
 from fenics_filament.io.scene import Drag, Environment, Solver, drag_coefficients
+from fenics_filament.physics.fixman import FixmanChain, fixman_moments
 from fenics_filament.physics.noise import ThermalNoise
 from fenics_filament.units import thermal_energy
 
@@ -105,6 +106,9 @@ class OverdampedStepper:
         the system); :meth:`set_system` changes the system.
     max_depth: how many times a failed step may be bisected.
     noise_sign: −1 negates every thermal random number (``ensemble.noise_sign``).
+    fixman: add the Fixman moments of :mod:`fenics_filament.physics.fixman` (Eq. D18),
+        evaluated at the start of each step, to the thermal loads (T > 0; a
+        measurement of docs/dynamics.md, "The frozen constraints", not a default).
     scheme: ``"implicit_euler_gibbs"`` (Eq. (D14)), ``"midpoint"`` (the split midpoint,
         Eq. (D11)) or ``"implicit_euler"`` (Eq. (D1)).
     """
@@ -123,6 +127,7 @@ class OverdampedStepper:
         scheme: str = "implicit_euler_gibbs",
         name: str = "overdamped",
         noise_sign: int = 1,
+        fixman: bool = False,
     ):
         self.system = system
         self.scheme = scheme
@@ -156,6 +161,19 @@ class OverdampedStepper:
             ThermalNoise(seed, system_index, dt, self.size, noise_sign) if self.kT > 0 else None
         )
         self.statistics = StepStatistics()
+        # The Fixman moments (Eq. D18) of the frozen inextensibility constraints, at
+        # the start of each step; a measurement, off by default: at Δt ≤ 0.01 s they
+        # remove about 40 % of the frozen-constraint bias (docs/dynamics.md).
+        self.fixman = None
+        if fixman and self.kT > 0:
+            fixed = np.concatenate([bc.dof_indices()[0] for bc in system.bcs]) if system.bcs else []
+            self.fixman = FixmanChain.from_nodes(
+                system.node_coordinates,
+                np.isin(self.ux, fixed),
+                np.isin(self.uy, fixed),
+                self.node_weight,
+                self.zeta[:2],
+            )
 
     def set_reference_tension(self) -> None:
         r"""Scales of the soft-stiffness loads (Eq. (D14)) from the current state's tension.
@@ -242,6 +260,8 @@ class OverdampedStepper:
         f[self.ux] = scale * (sp * c * along + sq * (ax - c * along))
         f[self.uy] = scale * (sp * s * along + sq * (ay - s * along))
         f[self.th] = scale * np.sqrt(self.zeta[2]) * ar
+        if self.fixman is not None:  # nodal moment m_k, as the load density m_k / w_k
+            f[self.th] += fixman_moments(self.fixman, theta, self.kT) / self.node_weight
         self.thermal.x.scatter_forward()
 
     # -- stepping ------------------------------------------------------------
