@@ -37,7 +37,7 @@ _REASONS = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinsta
 
 
 def snes_options(params: Solver) -> dict:
-    """Newton with full steps and a direct (LU) linear solve in the natural ordering.
+    """Newton with full steps and a direct (LU) linear solve in the natural ordering, refined once.
 
     The dofs of a filament are numbered along it, (u_x, u_y, θ) per node, so the
     Newton matrix is banded (half-bandwidth 5) in its own order: LU in the
@@ -52,7 +52,13 @@ def snes_options(params: Solver) -> dict:
         "snes_stol": 0.0,
         "snes_max_it": params.max_iterations,
         "snes_divergence_tolerance": "unlimited",
-        "ksp_type": "preonly",
+        # LU of the block (BAIJ) matrix plus one step of iterative refinement: PETSc's
+        # block LU leaves a relative error of ~4e-4 on this matrix (EA, GA_s and EI
+        # in one 3 × 3 node block, inverted without pivoting), one refinement brings
+        # it to the AIJ LU's ~2e-7, for a residual and a triangular solve.
+        "ksp_type": "richardson",
+        "ksp_max_it": 2,
+        "ksp_norm_type": "none",
         "pc_type": "lu",
         "pc_factor_mat_ordering_type": "natural",
     }
@@ -123,12 +129,19 @@ class RotationLimit:
 
 
 def nonlinear_problem(F, w, bcs, params: Solver, name: str, J=None):
-    """A :class:`dolfinx.fem.petsc.NonlinearProblem` with the project's SNES options."""
+    """A :class:`dolfinx.fem.petsc.NonlinearProblem` with the project's SNES options.
+
+    The Newton matrix is a block AIJ matrix (``baij``) of the (u_x, u_y, θ) node
+    blocks: assembly inserts four 3 × 3 blocks per element instead of 36 entries
+    (PETSc's AIJ insertion, a search per entry, was most of the Jacobian's cost:
+    143 → 79 µs at 400 elements), and PETSc's LU works on the blocks.
+    """
     problem = dolfinx.fem.petsc.NonlinearProblem(
         F,
         w,
         bcs=bcs,
         J=J,
+        kind="baij",
         petsc_options_prefix=unique_prefix(name),
         petsc_options=snes_options(params),
     )
