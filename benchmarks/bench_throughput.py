@@ -872,6 +872,60 @@ def where_the_time_goes(results) -> str:
     return "\n".join(lines)
 
 
+#: The levers of issue 10, before → after (docs/throughput.md, "The levers taken").
+LEVERS = (
+    ("change", "measured on", "before", "after", "error it costs"),
+    (
+        "LU in the natural ordering (`fe/newton.snes_options`)",
+        "LU factor nonzeros, 400 el.",
+        "17 721",
+        "10 809 (= J: no fill-in)",
+        "none (same factorisation, round-off)",
+    ),
+    (
+        "thermal Newton step test, `solver.xtol_thermal = 0.01`",
+        "its/step, 400 el. × 5",
+        "5.74",
+        "4.96",
+        "⟨ΔL⟩ bias 1.3·10⁻⁴ SE (table above)",
+    ),
+    (
+        "block AIJ Newton matrix + one refinement step",
+        "Jacobian assembly, 400 el. (one call)",
+        "143 µs",
+        "79 µs",
+        "none (refined LU as accurate as AIJ's, 2·10⁻⁷)",
+    ),
+    (
+        '`evaluation = "auto"` → `hermite_table` (Brownian runs)',
+        "field per iteration, 400 el.",
+        "776 µs",
+        "108 µs",
+        "≤ 1e-6 relative in ∇V (docs/field_evaluation.md)",
+    ),
+    (
+        "all together, no potential",
+        "ms/filament-step, 400 el. × 1 / × 5 / 40 el. × 50",
+        "2.52 / 2.41 / 0.219",
+        "2.00 / 1.76 / 0.149",
+        "as above",
+    ),
+    (
+        "all together, exponential field",
+        "ms/filament-step, 400 el. × 1 / × 5",
+        "10.6 / 7.06",
+        "3.14 / 2.22",
+        "as above",
+    ),
+)
+
+
+def _table(rows) -> str:
+    lines = ["| " + " | ".join(rows[0]) + " |", "|---|---|---:|---:|---|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows[1:]]
+    return "\n".join(lines)
+
+
 STATIC_NOTES = """\
 ## How the pieces are measured
 
@@ -900,15 +954,31 @@ STATIC_NOTES = """\
   random band matrix of 3·(elements+1) unknowns, kl = ku = 5 (the bandwidth of
   the natural (u_x, u_y, θ)-interleaved numbering of one filament), min over
   repeats, including the f2py call overhead (≈ 2–3 µs).
-- **Potentials**: `direct` evaluation; force-controlled V0 = 1/256² pN, ξ = 1 µm,
+- **Potentials**: the default evaluation `auto`, resolved as a run resolves it
+  (column "evaluation": `hermite_table` where the table of realisation 0 meets 1e-6
+  in ∇V below the 128 MiB cap, else `direct`), and `exponential_direct`, the same
+  field with the exact series; force-controlled V0 = 1/256² pN, ξ = 1 µm,
   40 × 160 = 6400 modes (demos/scenes/force_controlled_tension.toml); exponential
   V0 = 0.175 pN, ξ = 1.6 µm, 43 × 72 = 3096 modes; sine box from (−2, −5) µm of
-  size (L0 + 4) × (10·filaments) µm, so that it covers every filament.
-- Nothing here needed a library change. What cannot be separated without one:
-  the cost inside SNESSolve that is neither a callback nor a KSP event (SNES's own
-  vector norms and copies against the Python convergence test) is one number,
-  "Python/other"; splitting it would need a PETSc log stage around the
-  convergence test inside `fe/newton.py`.
+  size (L0 + 4) × (10·filaments) µm, so that it covers every filament (at 50
+  filaments the box is 500 µm tall and the table would exceed the cap: `direct`).
+- What cannot be separated: the cost inside SNESSolve that is neither a callback
+  nor a KSP event (SNES's own vector norms and copies against the Python
+  convergence test) is one number, "Python/other"; splitting it would need a PETSc
+  log stage around the convergence test inside `fe/newton.py`.
+
+## The levers taken, before → after (this page's previous run, 2026-12-14 16:00)
+
+{levers}
+
+In floors (LAPACK banded factor + solve of the same size): no potential 29 → 21
+(400 el. × 1), 27 → 19 (× 5), 21 → 14 (40 el. × 50); exponential field
+120 → 33 and 80 → 23. Issue 10's targets (≤ 4, ≤ 6, ≤ 3 floors) are not met: at
+≈ 4.4 Newton iterations per step and ≈ 190 µs of fixed cost per iteration
+(dolfinx/PETSc callbacks from Python: residual, Jacobian, the MIP hook, SNES),
+one iteration alone costs 2 floors at 400 elements. Tried and dropped: reusing
+the factorisation across Newton iterations (`snes_lag_jacobian` 2 or 3): the first
+Newton step's axial nonlinearity makes the chord iteration fail on the first step.
 """
 
 
@@ -1084,7 +1154,7 @@ def main():
             + "\n## Where the time goes\n\n"
             + prose
             + f"\n\n![throughput]({rel})\n\n"
-            + STATIC_NOTES
+            + STATIC_NOTES.format(levers=_table(LEVERS))
         )
         doc.write_text(text)
 
