@@ -209,6 +209,8 @@ def _check(args) -> int:
     print(cost.describe(available_memory()), file=sys.stderr)
     if cost.nothing_to_compute:
         print(NOTHING_TO_COMPUTE, file=sys.stderr)
+    if scene.time is not None:
+        _print_brownian_settings(scene)
     if scene.time is not None and scene.environment.temperature > 0:
         # The references the run will be compared with (builds the FE chain: dolfinx).
         import dolfinx_solver  # noqa: F401  (must precede dolfinx)
@@ -223,6 +225,27 @@ def _check(args) -> int:
         else:
             print(reference_block(scene, reference, unresolved), file=sys.stderr)
     return EXIT_OK
+
+
+def _print_brownian_settings(scene) -> None:
+    """What a Brownian run resolves from its scene: the Newton step test and the field method."""
+    from fenics_filament.io.scene import brownian_solver
+    from fenics_filament.potentials import brownian_evaluation
+
+    xtol = brownian_solver(scene).xtol
+    how = (
+        f" = solver.xtol_thermal {scene.solver.xtol_thermal} × the rms thermal tangent turn"
+        if xtol > scene.solver.xtol
+        else " = solver.xtol"
+    )
+    print(f"run: newton.xtol = {xtol:.2e}{how}", file=sys.stderr)
+    if scene.potential is not None:
+        resolved = brownian_evaluation(scene.potential).evaluation
+        print(
+            f"run: potential_evaluation = {resolved} (potential.evaluation = "
+            f'"{scene.potential.evaluation}")',
+            file=sys.stderr,
+        )
 
 
 def _memory_guard(scene, comm) -> None:
