@@ -978,7 +978,12 @@ In floors (LAPACK banded factor + solve of the same size): no potential 29 → 2
 (dolfinx/PETSc callbacks from Python: residual, Jacobian, the MIP hook, SNES),
 one iteration alone costs 2 floors at 400 elements. Tried and dropped: reusing
 the factorisation across Newton iterations (`snes_lag_jacobian` 2 or 3): the first
-Newton step's axial nonlinearity makes the chord iteration fail on the first step.
+Newton step's axial nonlinearity makes the chord iteration fail on the first step;
+a geometric correction of each Newton step (shortening the elements by the
+½δφ² stretch its rotations make) diverges, because the MIP section-force update
+reads the corrected step as strain. The MPI table: 5000 steps per system since this
+run (1.88× at 2 ranks, 2.04× for the run itself); the 1000-step runs before
+measured mostly the start-up (1.22×).
 """
 
 
@@ -1006,7 +1011,7 @@ def run(args):
         el_scan = [50, 100, 200, 400, 800, 1600, 3200, 6400]
         fil_scan = [1, 2, 5, 10, 20, 50, 100]
         mem_steps = [200, 2000, 20000]
-        mpi = dict(steps=1000, systems=4, elements=100, repeats=2)
+        mpi = dict(steps=5000, systems=4, elements=100, repeats=2)
 
     floors = results["floors"] = {}
 
