@@ -34,6 +34,17 @@ def deviation(measured: float, reference: float, error: float) -> float:
     return (measured - reference) / error if error > 0 else float("nan")
 
 
+#: What the linearised chain cannot show: implicit_euler_gibbs's frozen-constraint
+#: (Fixman) bias on the nonlinear beam, measured (docs/dynamics.md, "Where it is not
+#: exact"); printed beside the deviation so that it is not read as a failed run.
+FROZEN_CONSTRAINT_BIAS = (
+    "implicit_euler_gibbs on the nonlinear beam samples <dL> high by the frozen-constraint "
+    "(Fixman) bias, measured +1.3 % at 400 elements and dt = 0.01 s (the main job: about "
+    "+4 stderr_thermal), +1.1..+1.8 % at 50 elements, falling to +0.1..+0.6 % at "
+    "dt >= 0.1 s (docs/dynamics.md, 'Where it is not exact')"
+)
+
+
 def thermal_reference(scene) -> dict | None:
     r"""The analytic ⟨ΔL⟩ a V0 = 0 Brownian run of ``scene`` should reproduce.
 
@@ -106,6 +117,8 @@ def thermal_reference(scene) -> dict | None:
         "the chain's Gibbs value, docs/dynamics.md Eqs. (D13), (D15); implicit_euler: its "
         "finite-dt mean)",
     }
+    if scheme == "implicit_euler_gibbs":
+        out["known_bias"] = FROZEN_CONSTRAINT_BIAS
     tau = scene.end_tension
     if left.type == "pinned" and tau is not None and tau > 0:
         out["continuum"] = static + thermal.thermal_excess_length(

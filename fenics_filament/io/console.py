@@ -104,6 +104,8 @@ def _brownian(summary: dict) -> list[str]:
             f"{_dev(theory.get('deviation_in_stderr'))} (theory.deviation_in_stderr, in "
             "units of excess_length.stderr_thermal)"
         )
+        if "known_bias" in theory:
+            lines.append(f"  theory.known_bias: {theory['known_bias']}")
         others = [
             f"theory.{k} = {_num(theory[k], 'µm')}"
             for k in ("chain_implicit_euler", "chain_gibbs", "continuum", "static")
@@ -247,6 +249,8 @@ def reference_block(scene, reference: dict | None, unresolved: dict | None) -> s
         )
         if "continuum" in reference:
             lines.append(f"  continuum = {reference['continuum']:.4g} µm")
+        if "known_bias" in reference:
+            lines.append(f"  known_bias: {reference['known_bias']}")
     if unresolved is not None and "correction" in unresolved:
         n, correction = scene.filament.elements, unresolved["correction"]
         text = (
