@@ -132,6 +132,57 @@ def run(N, S, seed=1, iso=False, batch=2000):
     return (g / harm, ge / harm), (p / harm, pe / harm), (u / u1h, ue / u1h)
 
 
+#: Bands of sine modes of benchmarks/mode_bias.py (the table of docs/dynamics.md).
+BANDS = ((1, 2), (3, 7), (8, 20), (21, 60), (61, 150), (151, 300), (301, None))
+
+
+def run_bands(N, S, seed=1, iso=False, batch=2000):
+    """Per band of sine modes of y(s): projected-law / exact-Gibbs − 1 of Σ (L/4) z_n² ⟨a_n²⟩.
+
+    The Δt → 0 prediction, per band, of the frozen-constraint bias that
+    ``benchmarks/mode_bias.py`` measures in the dynamics; rows (first, last, share,
+    value, error), the error from the spread of the batch ratios.
+    """
+    h, P, D, H, A, Q = rg.setup(N)
+    rng = np.random.default_rng(seed)
+    Lc = np.linalg.cholesky(np.linalg.inv(Q))
+    zpar, zperp = (rg.ZPERP, rg.ZPERP) if iso else (rg.ZPAR, rg.ZPERP)
+    z0 = logdetZ(np.zeros((1, N + 1)), h, P, N, zpar, zperp)[0]
+    n = np.arange(1, N + 1)
+    project = 2.0 / N * np.sin(np.pi * np.outer(np.arange(1, N) * h, n) / rg.L)
+    weight = rg.L / 4 * (n * np.pi / rg.L) ** 2
+    gibbs, fixman = [], []  # per batch: (Σ w, Σ w a_n²) for the two laws
+    for _ in range(S // batch):
+        x = rng.standard_normal((batch, N)) @ Lc.T
+        th_lin = x @ A.T
+        phi_lin = th_lin @ P.T
+        bending_h = rg.EI / (2 * h) * ((th_lin @ D.T) ** 2).sum(-1)
+        Uh = bending_h + rg.TAU * h * 0.5 * (phi_lin**2).sum(-1)
+        th, last, ok = rg.complete(x, h)
+        U, phi = rg.energy(th, h, D, P)
+        lw = -(U - Uh) / rg.KT - np.log(np.cos(last))
+        w = np.exp(lw)
+        wf = np.exp(lw + 0.5 * (logdetZ(th, h, P, N, zpar, zperp) - z0))
+        a2 = (np.cumsum(h * np.sin(phi), -1)[:, :-1] @ project) ** 2
+        gibbs.append((w.sum(), w @ a2))
+        fixman.append((wf.sum(), wf @ a2))
+    mean = sum(b[1] for b in gibbs) / sum(b[0] for b in gibbs)
+    total = np.sum(weight * mean)
+    rows = []
+    for first, last in (*BANDS, (1, None)):
+        last = N if last is None else min(last, N)
+        if first > last:
+            continue
+        band = slice(first - 1, last)
+        ratios = [
+            (np.sum(weight[band] * fa[band]) / f0) / (np.sum(weight[band] * ga[band]) / g0) - 1
+            for (g0, ga), (f0, fa) in zip(gibbs, fixman, strict=True)
+        ]
+        share = np.sum(weight[band] * mean[band]) / total
+        rows.append((first, last, share, np.mean(ratios), np.std(ratios) / np.sqrt(len(ratios))))
+    return rows
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("elements", type=int, help="number of elements N")
@@ -139,8 +190,14 @@ def main():
     parser.add_argument(
         "iso", nargs="?", choices=["iso"], help="isotropic drag ζ_∥ = ζ_⊥ in the metric"
     )
+    parser.add_argument("--bands", action="store_true", help="per band of sine modes")
     args = parser.parse_args()
     N, S, iso = args.elements, args.samples, args.iso is not None
+    if args.bands:
+        print(f"N={N} iso={iso} S={S}: projected (Fixman) law / Gibbs − 1 per band")
+        for first, last, share, value, error in run_bands(N, S, iso=iso):
+            print(f"| {first}–{last} | {share:.1%} | {value:+.2%} ± {error:.2%} |")
+        return
 
     (g, ge), (p, pe), (u, ue) = run(N, S, iso=iso)
     print(

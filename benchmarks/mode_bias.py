@@ -33,18 +33,19 @@ L0, TAU = 20.0, 1.0
 BANDS = ((1, 2), (3, 7), (8, 20), (21, 60), (61, 150), (151, 300), (301, None))
 
 
-def scene_for(elements: int, dt: float, steps: int):
-    return scene_from_mapping(
-        {
-            "filament": {"length": L0, "elements": elements},
-            "supports": {
-                "left": {"type": "pinned"},
-                "right": {"type": "roller", "force": [TAU, 0.0]},
-            },
-            "time": {"dt": dt, "steps": steps},
-            "solver": {"rtol": 1e-6},
-        }
-    )
+def scene_for(elements: int, dt: float, steps: int, isotropic: bool = False):
+    table = {
+        "filament": {"length": L0, "elements": elements},
+        "supports": {
+            "left": {"type": "pinned"},
+            "right": {"type": "roller", "force": [TAU, 0.0]},
+        },
+        "time": {"dt": dt, "steps": steps},
+        "solver": {"rtol": 1e-6},
+    }
+    if isotropic:  # ζ_∥ = ζ_⊥ = 4πη (η = 1e-3 pN s/µm²): a Gibbs law would not change
+        table["drag"] = {"parallel": 4e-3 * np.pi}
+    return scene_from_mapping(table)
 
 
 def mode_variances(scene, seed: int, burn: int):
@@ -74,11 +75,12 @@ def main():
     parser.add_argument("--dt", type=float, default=0.01)
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--burn", type=int, default=300)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4])
+    parser.add_argument("--seeds", type=int, nargs="*", default=[1, 2, 3, 4])
     parser.add_argument("--save", help="write the per-seed variances to this .npz")
     parser.add_argument("--load", nargs="*", default=[], help="add saved .npz runs")
+    parser.add_argument("--isotropic", action="store_true", help="ζ_∥ = ζ_⊥ (4πη)")
     args = parser.parse_args()
-    scene = scene_for(args.elements, args.dt, args.steps)
+    scene = scene_for(args.elements, args.dt, args.steps, args.isotropic)
     runs = [mode_variances(scene, seed, args.burn) for seed in args.seeds]
     if args.save:
         np.savez(args.save, runs=np.array(runs))
@@ -94,7 +96,9 @@ def main():
     f = scene.filament
     zeta_perp = drag_coefficients(scene.drag, scene.environment, f)[1]
     rate = (f.bending_stiffness * z**4 + TAU * z**2) / zeta_perp
-    print(f"{len(runs)} runs × {args.steps} steps, {args.elements} elements, Δt = {args.dt:g} s")
+    drag = ", isotropic drag" if args.isotropic else ""
+    runs_text = f"{len(runs)} runs × {args.steps} steps, {args.elements} elements"
+    print(f"{runs_text}, Δt = {args.dt:g} s{drag}")
     print("| modes n | share of ΔL | λΔt | bias in band |")
     print("|---|---:|---|---:|")
     for first, last in BANDS:
