@@ -137,11 +137,14 @@ BANDS = ((1, 2), (3, 7), (8, 20), (21, 60), (61, 150), (151, 300), (301, None))
 
 
 def run_bands(N, S, seed=1, iso=False, batch=2000):
-    """Per band of sine modes of y(s): projected-law / exact-Gibbs − 1 of Σ (L/4) z_n² ⟨a_n²⟩.
+    """Per band of sine modes of y(s), for Σ (L/4) z_n² ⟨a_n²⟩: exact Gibbs / harmonic − 1
+    and projected (Fixman) law / exact Gibbs − 1.
 
-    The Δt → 0 prediction, per band, of the frozen-constraint bias that
-    ``benchmarks/mode_bias.py`` measures in the dynamics; rows (first, last, share,
-    value, error), the error from the spread of the batch ratios.
+    The first is what the nonlinearity itself does to the modes of y = ∫ sin φ (the
+    dynamics, measured against the harmonic reference by ``benchmarks/mode_bias.py``,
+    should show it); the second the Δt → 0 prediction of the frozen-constraint bias.
+    Rows (first, last, share, gibbs, gibbs error, fixman, fixman error), errors from
+    the spread of the batch ratios.
     """
     h, P, D, H, A, Q = rg.setup(N)
     rng = np.random.default_rng(seed)
@@ -151,7 +154,7 @@ def run_bands(N, S, seed=1, iso=False, batch=2000):
     n = np.arange(1, N + 1)
     project = 2.0 / N * np.sin(np.pi * np.outer(np.arange(1, N) * h, n) / rg.L)
     weight = rg.L / 4 * (n * np.pi / rg.L) ** 2
-    gibbs, fixman = [], []  # per batch: (Σ w, Σ w a_n²) for the two laws
+    gibbs, fixman, harmonic = [], [], []  # per batch: (Σ w, Σ w a_n²); harmonic ⟨a_n²⟩
     for _ in range(S // batch):
         x = rng.standard_normal((batch, N)) @ Lc.T
         th_lin = x @ A.T
@@ -166,6 +169,7 @@ def run_bands(N, S, seed=1, iso=False, batch=2000):
         a2 = (np.cumsum(h * np.sin(phi), -1)[:, :-1] @ project) ** 2
         gibbs.append((w.sum(), w @ a2))
         fixman.append((wf.sum(), wf @ a2))
+        harmonic.append(((np.cumsum(h * phi_lin, -1)[:, :-1] @ project) ** 2).mean(axis=0))
     mean = sum(b[1] for b in gibbs) / sum(b[0] for b in gibbs)
     total = np.sum(weight * mean)
     rows = []
@@ -174,12 +178,19 @@ def run_bands(N, S, seed=1, iso=False, batch=2000):
         if first > last:
             continue
         band = slice(first - 1, last)
-        ratios = [
-            (np.sum(weight[band] * fa[band]) / f0) / (np.sum(weight[band] * ga[band]) / g0) - 1
-            for (g0, ga), (f0, fa) in zip(gibbs, fixman, strict=True)
-        ]
+        ratios = np.array(
+            [
+                (
+                    np.sum(weight[band] * ga[band]) / g0 / np.sum(weight[band] * hm[band]) - 1,
+                    np.sum(weight[band] * fa[band]) / f0 / (np.sum(weight[band] * ga[band]) / g0)
+                    - 1,
+                )
+                for (g0, ga), (f0, fa), hm in zip(gibbs, fixman, harmonic, strict=True)
+            ]
+        )
         share = np.sum(weight[band] * mean[band]) / total
-        rows.append((first, last, share, np.mean(ratios), np.std(ratios) / np.sqrt(len(ratios))))
+        value, error = ratios.mean(axis=0), ratios.std(axis=0) / np.sqrt(len(ratios))
+        rows.append((first, last, share, value[0], error[0], value[1], error[1]))
     return rows
 
 
@@ -194,9 +205,10 @@ def main():
     args = parser.parse_args()
     N, S, iso = args.elements, args.samples, args.iso is not None
     if args.bands:
-        print(f"N={N} iso={iso} S={S}: projected (Fixman) law / Gibbs − 1 per band")
-        for first, last, share, value, error in run_bands(N, S, iso=iso):
-            print(f"| {first}–{last} | {share:.1%} | {value:+.2%} ± {error:.2%} |")
+        print(f"N={N} iso={iso} S={S}, per band of sine modes:")
+        print("| modes | share | exact Gibbs / harmonic − 1 | Fixman law / exact Gibbs − 1 |")
+        for first, last, share, g, ge, f, fe in run_bands(N, S, iso=iso):
+            print(f"| {first}–{last} | {share:.1%} | {g:+.2%} ± {ge:.2%} | {f:+.2%} ± {fe:.2%} |")
         return
 
     (g, ge), (p, pe), (u, ue) = run(N, S, iso=iso)
