@@ -136,7 +136,7 @@ def run(N, S, seed=1, iso=False, batch=2000):
 BANDS = ((1, 2), (3, 7), (8, 20), (21, 60), (61, 150), (151, 300), (301, None))
 
 
-def run_bands(N, S, seed=1, iso=False, batch=2000):
+def run_bands(N, S, seed=1, iso=False, batch=2000, angles=False):
     """Per band of sine modes of y(s), for Σ (L/4) z_n² ⟨a_n²⟩: exact Gibbs / harmonic − 1
     and projected (Fixman) law / exact Gibbs − 1.
 
@@ -144,7 +144,9 @@ def run_bands(N, S, seed=1, iso=False, batch=2000):
     dynamics, measured against the harmonic reference by ``benchmarks/mode_bias.py``,
     should show it); the second the Δt → 0 prediction of the frozen-constraint bias.
     Rows (first, last, share, gibbs, gibbs error, fixman, fixman error), errors from
-    the spread of the batch ratios.
+    the spread of the batch ratios. ``angles``: instead, the bending energies
+    κ z_n⁴ ⟨u_n²⟩ of the angle modes u_n = (2/(L z_n)) ∫ φ cos(z_n s) ds of the
+    mode-statistics demo (``analysis.shapes.sine_mode_amplitudes``).
     """
     h, P, D, H, A, Q = rg.setup(N)
     rng = np.random.default_rng(seed)
@@ -152,8 +154,24 @@ def run_bands(N, S, seed=1, iso=False, batch=2000):
     zpar, zperp = (rg.ZPERP, rg.ZPERP) if iso else (rg.ZPAR, rg.ZPERP)
     z0 = logdetZ(np.zeros((1, N + 1)), h, P, N, zpar, zperp)[0]
     n = np.arange(1, N + 1)
-    project = 2.0 / N * np.sin(np.pi * np.outer(np.arange(1, N) * h, n) / rg.L)
-    weight = rg.L / 4 * (n * np.pi / rg.L) ** 2
+    z = n * np.pi / rg.L
+    if angles:
+        middle = (np.arange(N) + 0.5) * h
+        project = 2.0 / rg.L * h * np.cos(np.outer(middle, z)) / (z * np.sinc(z * h / (2 * np.pi)))
+        weight = z**4
+
+        def amplitudes(phi):
+            return phi @ project
+    else:
+        project = 2.0 / N * np.sin(np.pi * np.outer(np.arange(1, N) * h, n) / rg.L)
+        weight = rg.L / 4 * z**2
+
+        def amplitudes(phi):
+            return np.cumsum(h * np.sin(phi), -1)[:, :-1] @ project
+
+    def linear_amplitudes(phi):
+        return phi @ project if angles else np.cumsum(h * phi, -1)[:, :-1] @ project
+
     gibbs, fixman, harmonic = [], [], []  # per batch: (Σ w, Σ w a_n²); harmonic ⟨a_n²⟩
     for _ in range(S // batch):
         x = rng.standard_normal((batch, N)) @ Lc.T
@@ -166,10 +184,10 @@ def run_bands(N, S, seed=1, iso=False, batch=2000):
         lw = -(U - Uh) / rg.KT - np.log(np.cos(last))
         w = np.exp(lw)
         wf = np.exp(lw + 0.5 * (logdetZ(th, h, P, N, zpar, zperp) - z0))
-        a2 = (np.cumsum(h * np.sin(phi), -1)[:, :-1] @ project) ** 2
+        a2 = amplitudes(phi) ** 2
         gibbs.append((w.sum(), w @ a2))
         fixman.append((wf.sum(), wf @ a2))
-        harmonic.append(((np.cumsum(h * phi_lin, -1)[:, :-1] @ project) ** 2).mean(axis=0))
+        harmonic.append((linear_amplitudes(phi_lin) ** 2).mean(axis=0))
     mean = sum(b[1] for b in gibbs) / sum(b[0] for b in gibbs)
     total = np.sum(weight * mean)
     rows = []
@@ -202,12 +220,17 @@ def main():
         "iso", nargs="?", choices=["iso"], help="isotropic drag ζ_∥ = ζ_⊥ in the metric"
     )
     parser.add_argument("--bands", action="store_true", help="per band of sine modes")
+    parser.add_argument("--angles", action="store_true", help="--bands of the angle modes")
+    parser.add_argument("--tension", type=float, default=None, help="τ [pN] (default 1)")
     args = parser.parse_args()
     N, S, iso = args.elements, args.samples, args.iso is not None
-    if args.bands:
-        print(f"N={N} iso={iso} S={S}, per band of sine modes:")
+    if args.tension is not None:
+        rg.TAU = args.tension
+    if args.bands or args.angles:
+        which = "angle modes (bending energy)" if args.angles else "sine modes of y"
+        print(f"N={N} iso={iso} S={S} τ={rg.TAU} pN, per band of {which}:")
         print("| modes | share | exact Gibbs / harmonic − 1 | Fixman law / exact Gibbs − 1 |")
-        for first, last, share, g, ge, f, fe in run_bands(N, S, iso=iso):
+        for first, last, share, g, ge, f, fe in run_bands(N, S, iso=iso, angles=args.angles):
             print(f"| {first}–{last} | {share:.1%} | {g:+.2%} ± {ge:.2%} | {f:+.2%} ± {fe:.2%} |")
         return
 
