@@ -93,20 +93,18 @@ def paired(wt, f, fh, nb=40):
     return (np.sum(wt * f) / np.sum(wt) - fh.mean()), np.std(m, ddof=1) / np.sqrt(nb)
 
 
-def run(N, S, seed=1, iso=False, batch=2000):
-    """Relative deviations from harmonic, each as (value, error).
+def weighted_samples(N, S, seed=1, iso=False, batch=2000):
+    """Batches of the rigid-element chain by importance sampling from its harmonic law.
 
-    Returns exact Gibbs ⟨ΔL⟩, projected-law ⟨ΔL⟩ (both / harmonic_exact − 1) and
-    projected-law ⟨u_1²⟩ / harmonic − 1.
+    Yields (phi, phi_lin, w, wf) per batch: the element angles of the exact chain and
+    of the harmonic sample they were made from, the weights of the exact Gibbs law
+    and of the projected (Fixman) law, each relative to the harmonic one.
     """
     h, P, D, H, A, Q = rg.setup(N)
     rng = np.random.default_rng(seed)
     Lc = np.linalg.cholesky(np.linalg.inv(Q))
     zpar, zperp = (rg.ZPERP, rg.ZPERP) if iso else (rg.ZPAR, rg.ZPERP)
-    W, WF, DL, DLH, U1, U1H = [], [], [], [], [], []
     z0 = logdetZ(np.zeros((1, N + 1)), h, P, N, zpar, zperp)[0]
-    sgrid = np.arange(1, N) * h
-    mode = 2.0 / N * np.sin(np.pi * sgrid / rg.L)  # projection of y on sine mode 1
     for _ in range(S // batch):
         x = rng.standard_normal((batch, N)) @ Lc.T
         th_lin = x @ A.T
@@ -116,8 +114,22 @@ def run(N, S, seed=1, iso=False, batch=2000):
         th, last, ok = rg.complete(x, h)
         U, phi = rg.energy(th, h, D, P)
         lw = -(U - Uh) / rg.KT - np.log(np.cos(last))
-        W.append(np.exp(lw))
-        WF.append(np.exp(lw + 0.5 * (logdetZ(th, h, P, N, zpar, zperp) - z0)))
+        yield phi, phi_lin, np.exp(lw), np.exp(lw + 0.5 * (logdetZ(th, h, P, N, zpar, zperp) - z0))
+
+
+def run(N, S, seed=1, iso=False, batch=2000):
+    """Relative deviations from harmonic, each as (value, error).
+
+    Returns exact Gibbs ⟨ΔL⟩, projected-law ⟨ΔL⟩ (both / harmonic_exact − 1) and
+    projected-law ⟨u_1²⟩ / harmonic − 1.
+    """
+    h = rg.L / N
+    W, WF, DL, DLH, U1, U1H = [], [], [], [], [], []
+    sgrid = np.arange(1, N) * h
+    mode = 2.0 / N * np.sin(np.pi * sgrid / rg.L)  # projection of y on sine mode 1
+    for phi, phi_lin, w, wf in weighted_samples(N, S, seed, iso, batch):
+        W.append(w)
+        WF.append(wf)
         DL.append(h * (1 - np.cos(phi)).sum(-1))
         DLH.append(0.5 * h * (phi_lin**2).sum(-1))
         U1.append((np.cumsum(h * np.sin(phi), -1)[:, :-1] @ mode) ** 2)
@@ -148,11 +160,7 @@ def run_bands(N, S, seed=1, iso=False, batch=2000, angles=False):
     κ z_n⁴ ⟨u_n²⟩ of the angle modes u_n = (2/(L z_n)) ∫ φ cos(z_n s) ds of the
     mode-statistics demo (``analysis.shapes.sine_mode_amplitudes``).
     """
-    h, P, D, H, A, Q = rg.setup(N)
-    rng = np.random.default_rng(seed)
-    Lc = np.linalg.cholesky(np.linalg.inv(Q))
-    zpar, zperp = (rg.ZPERP, rg.ZPERP) if iso else (rg.ZPAR, rg.ZPERP)
-    z0 = logdetZ(np.zeros((1, N + 1)), h, P, N, zpar, zperp)[0]
+    h = rg.L / N
     n = np.arange(1, N + 1)
     z = n * np.pi / rg.L
     if angles:
@@ -173,17 +181,7 @@ def run_bands(N, S, seed=1, iso=False, batch=2000, angles=False):
         return phi @ project if angles else np.cumsum(h * phi, -1)[:, :-1] @ project
 
     gibbs, fixman, harmonic = [], [], []  # per batch: (Σ w, Σ w a_n²); harmonic ⟨a_n²⟩
-    for _ in range(S // batch):
-        x = rng.standard_normal((batch, N)) @ Lc.T
-        th_lin = x @ A.T
-        phi_lin = th_lin @ P.T
-        bending_h = rg.EI / (2 * h) * ((th_lin @ D.T) ** 2).sum(-1)
-        Uh = bending_h + rg.TAU * h * 0.5 * (phi_lin**2).sum(-1)
-        th, last, ok = rg.complete(x, h)
-        U, phi = rg.energy(th, h, D, P)
-        lw = -(U - Uh) / rg.KT - np.log(np.cos(last))
-        w = np.exp(lw)
-        wf = np.exp(lw + 0.5 * (logdetZ(th, h, P, N, zpar, zperp) - z0))
+    for phi, phi_lin, w, wf in weighted_samples(N, S, seed, iso, batch):
         a2 = amplitudes(phi) ** 2
         gibbs.append((w.sum(), w @ a2))
         fixman.append((wf.sum(), wf @ a2))
