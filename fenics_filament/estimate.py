@@ -168,12 +168,11 @@ def _evaluation(scene) -> str | None:
     return brownian_evaluation(p).evaluation if scene.time is not None else "direct"
 
 
-def _potential_bytes(scene) -> float:
+def _potential_bytes(scene, evaluation: str | None) -> float:
     p = scene.potential
     if p is None:
         return 0.0
     nodes = (scene.filament.elements + 1) * scene.filament.count
-    evaluation = _evaluation(scene)
     if evaluation == "direct":
         return float(BYTES_PER_NODE_MODE * nodes * sum(p.modes))
     if evaluation == "hermite_table":
@@ -196,18 +195,19 @@ def estimate(scene, ranks: int = 1) -> Estimate:
         mode, systems, steps = "athermal", scene.ensemble.systems, 0
     else:
         mode, systems, steps = "static", 1, 0
+    evaluation = _evaluation(scene)
     parts = {
         "start-up": float(BASE_BYTES[mode]),
         "system": float(BYTES_PER_ELEMENT * elements),
         "ΔL series": 3.0
         * steps
         * (SERIES_BYTES_PER_STEP + SERIES_BYTES_PER_FILAMENT_STEP * f.count),
-        "potential": _potential_bytes(scene),
+        "potential": _potential_bytes(scene, evaluation),
     }
     busiest = math.ceil(systems / max(ranks, 1))
     if mode == "brownian":
         per_step = SECONDS_PER_ELEMENT_STEP * elements
-        if _evaluation(scene) == "direct":
+        if evaluation == "direct":
             nodes = (f.elements + 1) * f.count
             per_step += SECONDS_PER_NODE_MODE_STEP * nodes * sum(scene.potential.modes)
         seconds = per_step * steps * busiest

@@ -180,17 +180,13 @@ class BrownianTask:
     def __init__(self, scene: Scene, out):
         self.scene, self.out, self.systems = scene, out, scene.ensemble.systems
         self._stepper = None
-        self._potential = None
+        #: The scene's potential, ``evaluation = "auto"`` resolved (``brownian_evaluation``).
+        self.potential = (
+            brownian_evaluation(scene.potential) if scene.potential is not None else None
+        )
 
     def units(self, k: int) -> int:
         return self.scene.time.steps
-
-    @property
-    def potential(self):
-        """The scene's potential, ``evaluation = "auto"`` resolved (``brownian_evaluation``)."""
-        if self._potential is None and self.scene.potential is not None:
-            self._potential = brownian_evaluation(self.scene.potential)
-        return self._potential
 
     def _build(self):
         scene = self.scene

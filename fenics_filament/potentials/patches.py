@@ -84,11 +84,19 @@ def gradient_error_estimate(field, spacing: tuple[float, float]) -> float:
     return float(ESTIMATE_CALIBRATION * np.sqrt(((w * e) ** 2).sum()) / norm)
 
 
-def _automatic_grid(field, target: float) -> tuple[tuple[int, int], bool]:
-    """The coarsest grid of near-square cells (refined in steps of ≈ 5 %) whose
-    :func:`gradient_error_estimate` <= ``target`` within :data:`MAX_TABLE_BYTES`,
-    and whether the cap stopped the refinement first."""
+def _spacing(field, cells) -> tuple[float, float]:
     lx, ly = field.params.box
+    return lx / cells[0], ly / cells[1]
+
+
+def _cells(field, target: float) -> tuple[tuple[int, int], bool]:
+    """The table's cells: ``params.grid``, or the coarsest grid of near-square cells
+    (refined in steps of ≈ 5 %) whose :func:`gradient_error_estimate` <= ``target``
+    within :data:`MAX_TABLE_BYTES`; and whether that cap stopped the refinement first."""
+    p = field.params
+    if p.grid is not None:
+        return tuple(p.grid), False
+    lx, ly = p.box
     h = min(lx, ly) / 2
     chosen = None
     while True:
@@ -96,21 +104,17 @@ def _automatic_grid(field, target: float) -> tuple[tuple[int, int], bool]:
         if chosen is not None and _BYTES_PER_CELL * cells[0] * cells[1] > MAX_TABLE_BYTES:
             return chosen, True
         chosen = cells
-        if gradient_error_estimate(field, (lx / cells[0], ly / cells[1])) <= target:
+        if gradient_error_estimate(field, _spacing(field, cells)) <= target:
             return cells, False
         h /= 1.05
 
 
 def table_grid(field, target: float = TARGET_GRADIENT_ERROR) -> tuple[int, int]:
-    """Cells (nx, ny) of the table: ``params.grid``, or the automatic grid
-    (:func:`_automatic_grid`; a ``RuntimeWarning`` with its estimated error if capped)."""
-    p = field.params
-    if p.grid is not None:
-        return tuple(p.grid)
-    cells, capped = _automatic_grid(field, target)
+    """Cells (nx, ny) of the table (:func:`_cells`; a ``RuntimeWarning`` with its
+    estimated error if the memory cap stopped the automatic grid short of ``target``)."""
+    cells, capped = _cells(field, target)
     if capped:
-        lx, ly = p.box
-        error = gradient_error_estimate(field, (lx / cells[0], ly / cells[1]))
+        error = gradient_error_estimate(field, _spacing(field, cells))
         warnings.warn(
             f"hermite_table: grid {list(cells)} capped by MAX_TABLE_BYTES; estimated "
             f"relative ∇V error {error:.1e} > {target:.0e} (set potential.grid)",
@@ -122,19 +126,15 @@ def table_grid(field, target: float = TARGET_GRADIENT_ERROR) -> tuple[int, int]:
 
 def table_bytes(field, target: float = TARGET_GRADIENT_ERROR) -> int:
     """Memory of ``field``'s table (``params.grid`` or automatic, without warnings)."""
-    p = field.params
-    cells = tuple(p.grid) if p.grid is not None else _automatic_grid(field, target)[0]
-    return _BYTES_PER_CELL * cells[0] * cells[1]
+    nx, ny = _cells(field, target)[0]
+    return _BYTES_PER_CELL * nx * ny
 
 
 def table_meets_target(field, target: float = TARGET_GRADIENT_ERROR) -> bool:
-    """Whether ``field``'s table (``params.grid`` or automatic) has an estimated relative
-    ∇V error <= ``target`` (the automatic one: within :data:`MAX_TABLE_BYTES`)."""
-    p = field.params
-    if p.grid is not None:
-        lx, ly = p.box
-        return gradient_error_estimate(field, (lx / p.grid[0], ly / p.grid[1])) <= target
-    return not _automatic_grid(field, target)[1]
+    """Whether ``field``'s table (``params.grid`` or automatic, within
+    :data:`MAX_TABLE_BYTES`) has an estimated relative ∇V error <= ``target``."""
+    cells = _cells(field, target)[0]
+    return gradient_error_estimate(field, _spacing(field, cells)) <= target
 
 
 def _nodal_derivatives(field, cells):
