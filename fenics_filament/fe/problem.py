@@ -266,11 +266,7 @@ def _attach_lean_residual(problem) -> None:
     u, form, bcs = kwargs["u"], kwargs["residual"], kwargs["bcs"]
     if any(np.any(bc.g.x.array != 0) if hasattr(bc.g, "x") else bc.g.value != 0 for bc in bcs):
         return
-    fixed = (
-        np.concatenate([bc.dof_indices()[0] for bc in bcs]).astype(np.int32)
-        if bcs
-        else np.zeros(0, dtype=np.int32)
-    )
+    fixed = fixed_dofs(bcs)
 
     def residual(snes_, x, b_):
         values = x.array_r
@@ -339,13 +335,13 @@ def _attach_coupling(problem, coupling: PotentialCoupling) -> None:
     snes.setJacobian(jacobian_, A, P)
 
 
+def fixed_dofs(bcs) -> np.ndarray:
+    """Indices (int32) of the dofs the Dirichlet conditions ``bcs`` fix."""
+    if not bcs:
+        return np.zeros(0, dtype=np.int32)
+    return np.concatenate([bc.dof_indices()[0] for bc in bcs]).astype(np.int32)
+
+
 def free_dofs(system: FilamentSystem) -> np.ndarray:
     """Indices of the dofs of ``system.w`` that no Dirichlet condition fixes."""
-    size = system.dof_count
-    bcs = system.bcs
-    fixed = (
-        np.concatenate([bc.dof_indices()[0] for bc in bcs]).astype(int)
-        if bcs
-        else np.zeros(0, dtype=int)
-    )
-    return np.setdiff1d(np.arange(size), fixed)
+    return np.setdiff1d(np.arange(system.dof_count), fixed_dofs(system.bcs))

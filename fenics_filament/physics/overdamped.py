@@ -26,7 +26,7 @@ from dolfinx import fem
 from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.linearisation import assembled
 from fenics_filament.fe.newton import NewtonFailure, solve_checked
-from fenics_filament.fe.problem import free_dofs, overdamped_problem
+from fenics_filament.fe.problem import fixed_dofs, free_dofs, overdamped_problem
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.forms import overdamped as forms_overdamped
 from fenics_filament.io.scene import Drag, Environment, Solver, drag_coefficients
@@ -166,7 +166,7 @@ class OverdampedStepper:
         # remove about 40 % of the frozen-constraint bias (docs/dynamics.md).
         self.fixman = None
         if fixman and self.kT > 0:
-            fixed = np.concatenate([bc.dof_indices()[0] for bc in system.bcs]) if system.bcs else []
+            fixed = fixed_dofs(system.bcs)
             self.fixman = FixmanChain.from_nodes(
                 system.node_coordinates,
                 np.isin(self.ux, fixed),
