@@ -35,7 +35,6 @@
 # per tension, the run's folder (summary.json, time series, XDMF final states).
 
 import argparse
-import csv
 import json
 import time
 from pathlib import Path
@@ -49,7 +48,8 @@ from fenics_filament import theory
 from fenics_filament.analysis.fits import power_law_fit
 from fenics_filament.analysis.references import athermal_reference
 from fenics_filament.ensemble.runner import run_scene
-from fenics_filament.io.output import write_json
+from fenics_filament.io.output import write_csv, write_json
+from fenics_filament.io.plots import pyplot
 from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.units import thermal_energy
@@ -238,10 +238,7 @@ def analyse(rows, args) -> dict:
 
 def write(rows, report, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "excess_length_vs_tension.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv(out / "excess_length_vs_tension.csv", rows)
     write_json(out / "excess_length_vs_tension.json", report)
     plot(rows, report, out / "excess_length_vs_tension.png")
     for name in ("csv", "json", "png"):
@@ -249,11 +246,7 @@ def write(rows, report, out: Path) -> None:
 
 
 def plot(rows, report, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     main_rows = [r for r in rows if r["scheme"] == report["scheme"]]
     tau = np.array([r["tension"] for r in main_rows])
     fig, ax = plt.subplots(figsize=(6.4, 4.6))

@@ -33,7 +33,6 @@
 # Writes ``force_controlled_thermal.csv`` / ``.json`` / ``.png`` and the runs' folders.
 
 import argparse
-import csv
 import dataclasses
 from pathlib import Path
 
@@ -44,7 +43,8 @@ import numpy as np
 
 from fenics_filament.analysis.references import athermal_reference
 from fenics_filament.ensemble.runner import run_scene
-from fenics_filament.io.output import write_json
+from fenics_filament.io.output import write_csv, write_json
+from fenics_filament.io.plots import pyplot
 from fenics_filament.io.scene import Output, Time, load_scene
 from fenics_filament.theory import thermal_excess_length
 from fenics_filament.units import thermal_energy
@@ -219,10 +219,7 @@ def compare(name, static, athermal, with_v, without_v, twins=None) -> dict:
 
 def write(rows, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "force_controlled_thermal.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv(out / "force_controlled_thermal.csv", rows)
     write_json(out / "force_controlled_thermal.json", rows)
     plot(rows, out / "force_controlled_thermal.png")
     for ext in ("csv", "json", "png"):
@@ -230,11 +227,7 @@ def write(rows, out: Path) -> None:
 
 
 def plot(rows, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(rows), figsize=(4.2 * len(rows), 3.8), squeeze=False)
     for ax, r in zip(axes[0], rows, strict=True):
         entries = [

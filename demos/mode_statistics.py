@@ -32,7 +32,6 @@
 # Writes ``mode_statistics.csv`` / ``.json`` / ``.png`` and the runs' folders.
 
 import argparse
-import csv
 from pathlib import Path
 
 import dolfinx_solver  # noqa: F401  (before dolfinx)
@@ -43,7 +42,8 @@ import numpy as np
 from fenics_filament import theory
 from fenics_filament.analysis import shapes
 from fenics_filament.ensemble.runner import run_scene
-from fenics_filament.io.output import write_json
+from fenics_filament.io.output import write_csv, write_json
+from fenics_filament.io.plots import pyplot
 from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.theory import ensemble as theory_ensemble
@@ -205,15 +205,15 @@ def main(argv=None):
 
 def write(results, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "mode_statistics.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["tension", "n", "E_bend", "E_bend_stderr", "E_thermal", "E_disorder"])
-        for r in results:
-            for n, row in enumerate(
-                zip(r["E_bend"], r["E_bend_stderr"], r["E_thermal"], r["E_disorder"], strict=True),
-                start=1,
-            ):
-                w.writerow([r["tension"], n, *row])
+    columns = ("E_bend", "E_bend_stderr", "E_thermal", "E_disorder")
+    write_csv(
+        out / "mode_statistics.csv",
+        [
+            {"tension": r["tension"], "n": n, **dict(zip(columns, values, strict=True))}
+            for r in results
+            for n, values in enumerate(zip(*(r[c] for c in columns), strict=True), start=1)
+        ],
+    )
     write_json(out / "mode_statistics.json", results)  # arrays as lists, NaN as "nan"
     plot(results, out / "mode_statistics.png")
     for ext in ("csv", "json", "png"):
@@ -221,11 +221,8 @@ def write(results, out: Path) -> None:
 
 
 def plot(results, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import matplotlib.ticker  # noqa: F401  (matplotlib.ticker.NullFormatter below)
+    plt = pyplot()
+    import matplotlib.ticker
 
     fig, axes = plt.subplots(2, len(results), figsize=(5 * len(results), 7.5), squeeze=False)
     for j, r in enumerate(results):

@@ -17,6 +17,7 @@ import numpy as np
 from dolfinx import fem, io, mesh
 
 from fenics_filament.io.output import BeamWriter, single_collection_xdmf
+from fenics_filament.io.plots import pyplot
 
 #: Mesh cells per shortest wavelength of the field, and the cap per box side.
 CELLS_PER_WAVELENGTH = 8
@@ -63,11 +64,7 @@ def plot_field(
     filaments' nodes, where the potential acts on the deformed filament (the paper's
     Fig. sim_snapshot).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     p = field.params
     nx, ny = (min(n + 1, 401) for n in field_resolution(p))
     grid = field.on_grid(nx, ny)

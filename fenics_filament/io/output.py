@@ -5,9 +5,11 @@ reader understands (:func:`single_collection_xdmf`): ParaView (either XDMF
 reader) and ``meshio.xdmf.TimeSeriesReader``.
 """
 
+import csv
 import json
 import os
 import xml.etree.ElementTree as ET
+from io import StringIO
 from pathlib import Path
 
 from mpi4py import MPI
@@ -30,16 +32,29 @@ def _jsonable(value):
     return value
 
 
-def write_json(path: str | Path, data: dict | list) -> None:
-    """Write ``data`` as JSON atomically (a crash never leaves half a file)."""
-    path = Path(path)
+def _write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file (a crash never leaves half a file)."""
     tmp = path.with_suffix(path.suffix + ".tmp")
     try:
-        tmp.write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+        tmp.write_text(text)
     except BaseException:  # a full disk: no partial file left behind
         tmp.unlink(missing_ok=True)
         raise
     os.replace(tmp, path)
+
+
+def write_json(path: str | Path, data: dict | list) -> None:
+    """Write ``data`` as JSON atomically (a crash never leaves half a file)."""
+    _write_atomically(Path(path), json.dumps(_jsonable(data), indent=2) + "\n")
+
+
+def write_csv(path: str | Path, rows: list[dict]) -> None:
+    """Write ``rows`` (dicts with the keys of the first) as CSV with a header, atomically."""
+    text = StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    _write_atomically(Path(path), text.getvalue())
 
 
 def gather_systems(comm, results: list[dict]) -> list[dict] | None:

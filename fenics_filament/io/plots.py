@@ -37,7 +37,8 @@ MAX_POINTS = 4000
 MAX_HISTOGRAM_VALUES = 2_000_000
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot on the file-only Agg backend (no display needed, also under MPI)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -94,7 +95,7 @@ def brownian_figure(summary: dict, out: Path) -> Path | None:
     series = _read_series(out, systems)
     if not series:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     fig, (ax, hist) = plt.subplots(
         1, 2, figsize=(11, 4), gridspec_kw={"width_ratios": [2.2, 1]}, sharey=True
     )
@@ -152,7 +153,7 @@ def athermal_figure(summary: dict, out: Path) -> Path | None:
     ]
     if not values:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.hist(values, bins=max(5, min(50, len(values) // 4)), color="C0", alpha=0.7)
     e = summary.get("ensemble", {})
@@ -195,7 +196,7 @@ def static_figure(summary: dict, out: Path) -> Path | None:
         references.append(np.column_stack([x0 + s, np.full_like(s, y0 + i * spacing)]))
     deflection = max(float(np.max(np.abs(a - r))) for a, r in zip(lines, references, strict=True))
     factor = 0.1 * length / deflection if 0 < deflection < 0.01 * length else 1.0
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
     for i, (line, ref) in enumerate(zip(lines, references, strict=True)):
         shown = ref + factor * (line - ref)
@@ -224,7 +225,7 @@ def write_run_figures(summary: dict, out) -> list[Path]:
         return [] if path is None else [path]
     except Exception:  # noqa: BLE001  (a figure must never cost the run)
         try:
-            _pyplot().close("all")
+            pyplot().close("all")
         except Exception:  # noqa: BLE001
             pass
         return []
