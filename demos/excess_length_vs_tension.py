@@ -49,7 +49,7 @@ from fenics_filament.analysis.fits import power_law_fit
 from fenics_filament.analysis.references import athermal_reference
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.output import write_csv, write_json
-from fenics_filament.io.plots import pyplot
+from fenics_filament.io.plots import pyplot, save_figure
 from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.units import thermal_energy
@@ -285,9 +285,7 @@ def plot(rows, report, path):
     )
     ax.set_title(f"paper's filament, exponential potential; power laws {fits}", fontsize=8)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save_figure(fig, path, dpi=130)
 
 
 if __name__ == "__main__":

@@ -44,7 +44,7 @@ import numpy as np
 from fenics_filament.analysis.references import athermal_reference
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.output import write_csv, write_json
-from fenics_filament.io.plots import pyplot
+from fenics_filament.io.plots import pyplot, save_figure
 from fenics_filament.io.scene import Output, Time, load_scene
 from fenics_filament.theory import thermal_excess_length
 from fenics_filament.units import thermal_energy
@@ -244,9 +244,7 @@ def plot(rows, path):
         ax.axvline(r["exact_sum"] * 1e5, color="C1", lw=0.8)
         ax.set_xlabel("ΔL disorder part [10⁻⁵ µm]")
         ax.set_title(f"set ({r['set']}): τ = {r['tension']:g} pN, κ = {r['bending_stiffness']:.3g}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save_figure(fig, path, dpi=130)
 
 
 if __name__ == "__main__":

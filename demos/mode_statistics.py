@@ -43,7 +43,7 @@ from fenics_filament import theory
 from fenics_filament.analysis import shapes
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.output import write_csv, write_json
-from fenics_filament.io.plots import pyplot
+from fenics_filament.io.plots import pyplot, save_figure
 from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.theory import ensemble as theory_ensemble
@@ -249,9 +249,7 @@ def plot(results, path):
         )  # fmt: skip
         ax.set(xlabel="Δ = x2 − x1 [µm]", ylabel="⟨φ(x1) φ(x2)⟩ ≈ ⟨ẏ(x1) ẏ(x2)⟩")
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ import numpy as np
 from dolfinx import fem, io, mesh
 
 from fenics_filament.io.output import BeamWriter, single_collection_xdmf
-from fenics_filament.io.plots import pyplot
+from fenics_filament.io.plots import pyplot, save_figure
 
 #: Mesh cells per shortest wavelength of the field, and the cap per box side.
 CELLS_PER_WAVELENGTH = 8
@@ -100,9 +100,7 @@ def plot_field(
     ax.set_aspect("equal")
     ax.set_title(title or f"{p.kind} potential, realisation {field.realisation}")
     ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120)
     return factor
 
 

@@ -61,11 +61,11 @@ def reference_lines(theory: dict | None) -> dict[str, float]:
     }
 
 
-def _save(plt, fig, path: Path) -> Path:
+def save_figure(fig, path: Path, dpi: int = 110) -> Path:
     """Lay out, write and close ``fig``; its path."""
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fig.savefig(path, dpi=dpi)
+    pyplot().close(fig)
     return path
 
 
@@ -141,7 +141,7 @@ def brownian_figure(summary: dict, out: Path) -> Path | None:
         stride = max(1, len(pooled) // MAX_HISTOGRAM_VALUES)
         hist.hist(pooled[::stride], bins=50, orientation="horizontal", color="C0", alpha=0.7)
     hist.set(xlabel="count (after burn-in)", title="ΔL histogram")
-    return _save(plt, fig, out / "excess_length.png")
+    return save_figure(fig, out / "excess_length.png")
 
 
 def athermal_figure(summary: dict, out: Path) -> Path | None:
@@ -178,7 +178,7 @@ def athermal_figure(summary: dict, out: Path) -> Path | None:
         title=f"athermal ensemble, {len(values)} filaments",
     )
     ax.legend(fontsize=7)
-    return _save(plt, fig, out / "excess_length.png")
+    return save_figure(fig, out / "excess_length.png")
 
 
 def static_figure(summary: dict, out: Path) -> Path | None:
@@ -207,7 +207,7 @@ def static_figure(summary: dict, out: Path) -> Path | None:
     ax.set(xlabel="x [µm]", ylabel="y [µm]", title="static equilibrium")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(fontsize=8)
-    return _save(plt, fig, out / "shape.png")
+    return save_figure(fig, out / "shape.png")
 
 
 FIGURES = {"brownian": brownian_figure, "athermal": athermal_figure, "static": static_figure}
