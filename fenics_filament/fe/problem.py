@@ -26,10 +26,12 @@ Nothing here steps in time or ramps loads: that is the physics layer
 
 from dataclasses import dataclass
 
-import dolfinx.fem.assemble
+from petsc4py import PETSc
+
 import dolfinx.fem.petsc
 import numpy as np
 import ufl
+from dolfinx import cpp as _cpp
 from dolfinx import default_scalar_type, fem
 
 from fenics_filament.fe.coupling import PotentialCoupling
@@ -231,8 +233,9 @@ def newton_problem(
 
     - the rotation limit of a Newton step (:class:`fe.newton.RotationLimit`,
       ``params.max_rotation_step``), as ``problem.rotation_limit``;
-    - a lean residual callback (the same vector as dolfinx's, bit for bit, ~30 µs
-      less per Newton iteration at 400 elements, docs/throughput.md);
+    - lean residual and Jacobian callbacks (the same vector and matrix as
+      dolfinx's, bit for bit, without its per-call Python generality;
+      docs/throughput.md);
     - the MIP section-force update when ``params.tangent == "mip"``;
     - the potential's refresh before every residual and Jacobian with a ``coupling``;
     - ``monitor(snes, iteration, norm)`` as the SNES monitor, if given.
@@ -241,6 +244,7 @@ def newton_problem(
     problem.rotation_limit = RotationLimit(system.node_dofs[:, 2], params.max_rotation_step)
     problem.solver.setLineSearchPreCheck(problem.rotation_limit)
     _attach_lean_residual(problem)
+    _attach_lean_jacobian(problem)
     if params.tangent == "mip":
         _attach_section_force_update(problem, system)
     if coupling is not None:
@@ -277,10 +281,47 @@ def _attach_lean_residual(problem) -> None:
         with b_.localForm() as local:
             array = local.array
             array[:] = 0.0
-            dolfinx.fem.assemble._assemble_vector_array(array, form)
+            _cpp.fem.assemble_vector(array, compiled, *_packed(compiled))
             array[fixed] = values[fixed]
 
+    compiled = form._cpp_object
     snes.setFunction(residual, b)
+
+
+def _attach_lean_jacobian(problem) -> None:
+    """Replace dolfinx's Jacobian callback by the same assembly, called directly.
+
+    dolfinx's ``assemble_jacobian`` goes through ``singledispatch`` and Python
+    packing helpers on every call; this calls the C++ assembler with the same
+    packed data, zeroes the Dirichlet rows and columns and puts 1 on their
+    diagonal as dolfinx does (the same matrix, bit for bit; 26 → 16 µs per call
+    at 40 elements). Problems with a separate preconditioner form keep dolfinx's.
+    """
+    snes = problem.solver
+    A, P, (_, _, kwargs) = snes.getJacobian()
+    kwargs = dict(kwargs or {})
+    if kwargs.get("preconditioner") is not None:
+        return
+    u, compiled = kwargs["u"], kwargs["jacobian"]._cpp_object
+    space = kwargs["jacobian"].function_spaces[0]
+    bcs = [bc._cpp_object for bc in kwargs["bcs"]]
+    flush = PETSc.Mat.AssemblyType.FLUSH
+
+    def jacobian(snes_, x, A_, P_):
+        u.x.array[:] = x.array_r
+        A_.zeroEntries()
+        _cpp.fem.petsc.assemble_matrix(A_, compiled, *_packed(compiled), bcs)
+        A_.assemblyBegin(flush)
+        A_.assemblyEnd(flush)
+        _cpp.fem.petsc.insert_diagonal(A_, space, bcs, 1.0)
+        A_.assemble()
+
+    snes.setJacobian(jacobian, A, P)
+
+
+def _packed(compiled) -> tuple:
+    """The constants and coefficients of a compiled form, packed for its assembler."""
+    return _cpp.fem.pack_constants(compiled), _cpp.fem.pack_coefficients(compiled)
 
 
 def _attach_section_force_update(problem, system: FilamentSystem) -> None:

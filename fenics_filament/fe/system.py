@@ -131,6 +131,8 @@ class FilamentSystem:
             ),
             S.element.interpolation_points,
         )
+        cell_map = msh.topology.index_map(msh.topology.dim)
+        self._all_cells = np.arange(cell_map.size_local + cell_map.num_ghosts, dtype=np.int32)
 
         # Measures.
         self.dx_reduced = ufl.Measure("dx", domain=msh, metadata=REDUCED)
@@ -263,9 +265,15 @@ class FilamentSystem:
     def update_section_forces(self) -> None:
         """MIP section forces from the strains at ``mip_base`` linearised by ``mip_step``.
 
-        Called by the SNES update hook of :mod:`fenics_filament.fe.problem`.
+        Called by the SNES update hook of :mod:`fenics_filament.fe.problem`, once
+        per Newton iteration: the C++ interpolation is called directly, because
+        ``Function.interpolate`` builds its ``singledispatch`` dispatcher anew on
+        every call (about 20 µs, more than the interpolation itself at 40
+        elements; docs/throughput.md).
         """
-        self.section_forces.interpolate(self._mip_forces)
+        self.section_forces._cpp_object.interpolate_expr(
+            self._mip_forces._cpp_object, self._all_cells, self._all_cells
+        )
 
     def end_load_work(self):
         """Virtual work of the end forces and moments, times ``load_factor``.
