@@ -459,6 +459,82 @@ def breakdown(elements, count, potential, steps, warm=20, blocks=2):
     return best
 
 
+def stack_floor(elements: int, count: int, repeats: int = 5, calls: int = 200) -> dict:
+    """Seconds per call of the C++ work one Newton iteration cannot avoid on this stack.
+
+    On a warmed-up stepper: the residual and the Jacobian assembled by dolfinx's C++
+    assembler with their constants and coefficients packed once (``kernels``), the
+    packing itself (``packing``: it must be redone whenever the iterate changes),
+    and the linear solve as SNES runs it (the KSP: numeric LU of the BAIJ matrix,
+    two triangular solves and a refinement residual). Minimum over ``repeats`` of
+    the mean over ``calls``. No Python callback, hook or convergence test: a lower
+    bound of the cost of one iteration as long as the forms are UFL assembled by
+    dolfinx and the solve is PETSc's.
+    """
+    from dolfinx import cpp as _cpp
+
+    stepper, start = build(elements, count)
+    set_state(stepper, start)
+    for k in range(20):
+        stepper.step(k)
+    problem = stepper.problem
+    F, J = problem.F._cpp_object, problem.J._cpp_object
+    bcs = [bc._cpp_object for bc in stepper.system.bcs]
+    space = problem.J.function_spaces[0]
+    snes = problem.solver
+    A = snes.getJacobian()[0]
+    b, x = A.createVecRight(), A.createVecRight()
+    array = np.zeros(stepper.system.dof_count)
+    packed_F = (_cpp.fem.pack_constants(F), _cpp.fem.pack_coefficients(F))
+    packed_J = (_cpp.fem.pack_constants(J), _cpp.fem.pack_coefficients(J))
+    flush = PETSc.Mat.AssemblyType.FLUSH
+    ksp = snes.getKSP()
+
+    def residual():
+        array[:] = 0.0
+        _cpp.fem.assemble_vector(array, F, *packed_F)
+
+    def jacobian():
+        A.zeroEntries()
+        _cpp.fem.petsc.assemble_matrix(A, J, *packed_J, bcs)
+        A.assemblyBegin(flush)
+        A.assemblyEnd(flush)
+        _cpp.fem.petsc.insert_diagonal(A, space, bcs, 1.0)
+        A.assemble()
+
+    def packing():
+        _cpp.fem.pack_coefficients(F)
+        _cpp.fem.pack_coefficients(J)
+
+    jacobian()
+    b.setRandom()
+
+    def solve():
+        A.assemble()  # a new matrix state: the KSP refactors, as after each Jacobian
+        ksp.solve(b, x)
+
+    def best(f):
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(calls):
+                f()
+            times.append((time.perf_counter() - t0) / calls)
+        return min(times)
+
+    out = {
+        "elements": elements,
+        "count": count,
+        "residual": best(residual),
+        "jacobian": best(jacobian),
+        "packing": best(packing),
+        "linear_solve": best(solve),
+    }
+    out["its_per_step"] = stepper.statistics.newton_iterations / max(stepper.statistics.steps, 1)
+    del stepper
+    return out
+
+
 def fixed_costs(rows):
     """Per piece: (fixed, per element) seconds per Newton iteration; 1 filament, V = 0."""
     rows = [r for r in rows if r["potential"] == "none" and r["count"] == 1]
@@ -689,6 +765,8 @@ def markdown(results, command: str) -> str:
             f"| {r['n1']}, {r['n2']} |"
         )
     add("")
+    if "stack_floor" in results:
+        L.extend(stack_floor_table(results))
     add("### The Newton step test: iterations saved and the error they cost\n")
     tol = results["tolerance"]
     ref = tol[0]
@@ -831,6 +909,46 @@ def markdown(results, command: str) -> str:
     return "\n".join(L)
 
 
+def stack_floor_table(results) -> list[str]:
+    """Markdown lines: the C++ work of a step on this stack against the LAPACK floor."""
+    L = ["### The floor of this stack: the C++ work a step cannot avoid\n"]
+    L.append(
+        "Per call, on a warmed-up stepper (benchmark `stack_floor`): residual and Jacobian "
+        "from dolfinx's C++ assembler with their data packed once, the packing of both "
+        "forms' coefficients (redone whenever the iterate changes), and the KSP solve as "
+        "SNES runs it (numeric block LU, two triangular solves and one refinement "
+        "residual). A step needs (its/step) × (residual + Jacobian + packing + solve) "
+        "plus one last residual and its packing; its/step from the throughput table. No "
+        "Python at all in this bound.\n"
+    )
+    L.append(
+        "| elements | filaments | residual [µs] | Jacobian [µs] | packing [µs] | solve [µs] "
+        "| its/step | stack floor per filament-step [µs] | ÷ LAPACK floor | measured [µs] "
+        "| measured ÷ stack floor |"
+    )
+    L.append("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in results["stack_floor"]:
+        match = [
+            c
+            for c in results["configs"]
+            if (c["potential"], c["elements"], c["count"]) == ("none", r["elements"], r["count"])
+        ]
+        its = match[0]["its_per_step"] if match else r["its_per_step"]
+        measured = match[0]["s_per_step"] / r["count"] if match else float("nan")
+        iteration = r["residual"] + r["jacobian"] + r["packing"] + r["linear_solve"]
+        step = its * iteration + r["residual"] + r["packing"] / 2
+        per = step / r["count"]
+        floor = results["floors"][str(r["elements"])]
+        L.append(
+            f"| {r['elements']} | {r['count']} | {1e6 * r['residual']:.1f} "
+            f"| {1e6 * r['jacobian']:.1f} | {1e6 * r['packing']:.1f} "
+            f"| {1e6 * r['linear_solve']:.1f} | {its:.2f} | {1e6 * per:.1f} "
+            f"| {per / floor:.1f} | {1e6 * measured:.1f} | {measured / per:.2f} |"
+        )
+    L.append("")
+    return L
+
+
 def where_the_time_goes(results) -> str:
     """The prose paragraph, from the numbers of this run."""
     rows = results["breakdown"]
@@ -865,9 +983,10 @@ def where_the_time_goes(results) -> str:
         f"against a LAPACK floor of {1e6 * results['floors']['100']:.0f} µs for a whole "
         f"factor + solve at 100 elements. Of the fixed part: "
         + ", ".join(f"{p} {1e6 * a:.0f} µs" for p, a in parts[:4] if a > 0)
-        + " per iteration (the Python/dolfinx wrappers of each callback: `assign`, "
-        "ghost updates, `apply_lifting`, `set_bc`, the DG0 interpolation of the MIP "
-        "hook, the Python convergence test)."
+        + " per iteration (what each Python callback costs around its C++ call: "
+        "the copy of the iterate, packing the coefficients, the rotation limit, the "
+        "Python convergence test; the C++ work itself is the table 'The floor of "
+        "this stack')."
     )
     return "\n".join(lines)
 
@@ -904,17 +1023,25 @@ LEVERS = (
         "≤ 1e-6 relative in ∇V (docs/field_evaluation.md)",
     ),
     (
+        "lean Jacobian callback (C++ assembler called directly) + the MIP update through"
+        " the C++ interpolation (`fe/problem.py`, `fe/system.py`)",
+        "ms/step, 1 filament, 40 / 100 / 400 el.",
+        "0.82 / 1.22 / 2.00",
+        "0.57 / 0.71 / 1.65",
+        "none (the same states, bit for bit)",
+    ),
+    (
         "all together, no potential",
         "ms/filament-step, 400 el. × 1 / × 5 / 40 el. × 50",
         "2.52 / 2.41 / 0.219",
-        "2.00 / 1.76 / 0.149",
+        "1.65 / 1.39 / 0.130",
         "as above",
     ),
     (
         "all together, exponential field",
         "ms/filament-step, 400 el. × 1 / × 5",
         "10.6 / 7.06",
-        "3.14 / 2.22",
+        "2.21 / 1.90",
         "as above",
     ),
 )
@@ -948,8 +1075,9 @@ STATIC_NOTES = """\
   of the step loop − all of the above: SNES bookkeeping (norms, line search
   `basic`, the Python convergence test `fe/newton.py`, vector copies), the
   stepper's own Python (`w_n` copy, `isfinite`, statistics), KSP overhead outside
-  factor/solve, and the timers themselves. Residual assembly includes dolfinx's
-  `assign`, `apply_lifting`, `set_bc` and ghost updates, i.e. the whole callback.
+  factor/solve, and the timers themselves. Residual and Jacobian assembly are the
+  whole callbacks (`fe/problem.py`'s lean ones: the copy of the iterate, the
+  packing of the coefficients, the C++ assembly, the Dirichlet rows).
 - **Floor**: `scipy.linalg.lapack.dgbtrf` + `dgbtrs` on a diagonally dominant
   random band matrix of 3·(elements+1) unknowns, kl = ku = 5 (the bandwidth of
   the natural (u_x, u_y, θ)-interleaved numbering of one filament), min over
@@ -967,23 +1095,42 @@ STATIC_NOTES = """\
   convergence test) is one number, "Python/other"; splitting it would need a PETSc
   log stage around the convergence test inside `fe/newton.py`.
 
-## The levers taken, before → after (this page's previous run, 2026-12-14 16:00)
+## The levers taken, before → after
+
+Each row's "before" is the run of this page that preceded the lever (2026-12-14
+16:00 for the first four, 19:49 for the lean callbacks), its "after" the run that
+followed it; the last two rows compare the first run with this one.
 
 {levers}
 
-In floors (LAPACK banded factor + solve of the same size): no potential 29 → 21
-(400 el. × 1), 27 → 19 (× 5), 21 → 14 (40 el. × 50); exponential field
-120 → 33 and 80 → 23. Issue 10's targets (≤ 4, ≤ 6, ≤ 3 floors) are not met: at
-≈ 4.4 Newton iterations per step and ≈ 190 µs of fixed cost per iteration
-(dolfinx/PETSc callbacks from Python: residual, Jacobian, the MIP hook, SNES),
-one iteration alone costs 2 floors at 400 elements. Tried and dropped: reusing
-the factorisation across Newton iterations (`snes_lag_jacobian` 2 or 3): the first
-Newton step's axial nonlinearity makes the chord iteration fail on the first step;
-a geometric correction of each Newton step (shortening the elements by the
-½δφ² stretch its rotations make) diverges, because the MIP section-force update
-reads the corrected step as strain. The MPI table: 5000 steps per system since this
-run (1.88× at 2 ranks, 2.04× for the run itself); the 1000-step runs before
-measured mostly the start-up (1.22×).
+In floors (LAPACK banded factor + solve of the same size), from the first run to
+this one: no potential 29 → 19 (400 el. × 1), 27 → 16 (× 5), 21 → 13 (40 el. × 50),
+and 100 el. × 1, since the 19:49 run, 49 → 31; exponential field 120 → 25 and
+80 → 22.
+
+**Issue 10's targets (≤ 4, ≤ 6, ≤ 3 floors) are below this stack's own floor.**
+The table "The floor of this stack" above times the C++ work a Newton iteration
+cannot skip while the forms are UFL assembled by dolfinx and the solve is PETSc's:
+the residual and the Jacobian from the C++ assembler with their data packed once,
+the packing of the coefficients (redone at every iterate) and the KSP solve. At
+≈ 4.4 iterations per step that alone is 8–11 LAPACK floors per filament-step (9.6
+at 400 elements × 1, 10.3 × 5, 8.4 at 40 elements × 50), with no Python at all: at
+400 elements the assemblies and the packing cost 124 µs per iteration against
+60 µs for the block LU, which is itself at the LAPACK floor (295 µs for 50
+filaments of 40 elements against 50 × 10 µs). The measured steps are 1.5–2.9 ×
+that bound (the Python callbacks, SNES's bookkeeping, the noise). So the targets
+need either fewer than about two Newton iterations per step or an assembly several
+times cheaper than dolfinx's C++ assembler at these sizes, and neither is in
+reach: reusing the factorisation across Newton iterations (`snes_lag_jacobian` 2
+or 3) fails on the first step (the thermal kick turns element directions by up
+to ~0.3 rad, and the chord tangent then misplaces the axial stiffness EA);
+stopping Newton one iteration earlier on a predicted step accepts errors of
+0.1–1 × the step test's xtol, the regime of `xtol_thermal` 0.1–0.3 whose bias
+(1.4·10⁻² and 0.27 SE, table above) exceeds the 10⁻² SE bound; a geometric
+correction of each Newton step (shortening the elements by the ½δφ² stretch its
+rotations make) diverges, because the MIP section-force update reads the corrected
+step as strain. The MPI speed-up at 2 ranks is 1.80–1.88 (two runs of this page,
+5000-step runs; 2.0 for the run itself, start-up excluded).
 """
 
 
@@ -1046,6 +1193,9 @@ def run(args):
         del stepper
     results["configs"] = rows
 
+    results["stack_floor"] = [
+        stack_floor(e, c, repeats=repeats) for e, c in ((100, 1), (400, 1), (400, 5), (40, 50))
+    ]
     results["tolerance"] = newton_tolerance_error(400, 1 if quick else 5, 100 if quick else 400)
     results["ordering"] = lu_ordering(
         [(400, 1)] if quick else [(400, 1), (400, 5), (40, 50)], target, repeats
