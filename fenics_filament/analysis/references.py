@@ -41,7 +41,8 @@ FROZEN_CONSTRAINT_BIAS = (
     "implicit_euler_gibbs on the nonlinear beam samples <dL> high by the frozen-constraint "
     "(Fixman) bias, measured +1.3 % at 400 elements and dt = 0.01 s (the main job: about "
     "+4 stderr_thermal), +1.1..+1.8 % at 50 elements, falling to +0.1..+0.6 % at "
-    "dt >= 0.1 s (docs/dynamics.md, 'Where it is not exact')"
+    "dt >= 0.1 s and rising to about +2.3 % at dt = 0.001 s (docs/dynamics.md, "
+    "'Where it is not exact')"
 )
 
 
