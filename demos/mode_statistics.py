@@ -41,6 +41,8 @@ import numpy as np
 
 from fenics_filament import theory
 from fenics_filament.analysis import shapes
+from fenics_filament.analysis.shapes import e_folding_length
+from fenics_filament.analysis.statistics import jackknife
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.output import write_csv, write_json
 from fenics_filament.io.plots import pyplot, save_figure
@@ -105,7 +107,7 @@ def measure(scene, folder: Path, n_modes: int):
     f = scene.filament
     burn = scene.time.burn_in * scene.time.dt
     per_system, correlations = [], []
-    separations = np.linspace(0.0, 0.25 * f.length, 21)
+    separations = np.linspace(0.0, 0.25 * f.length, 101)  # whole elements, as fine as 400 give
     for k in range(scene.ensemble.systems):
         t, X, u, _ = shapes.read_snapshots(folder / "xdmf" / f"system_{k:04d}.h5")
         keep = t > burn
@@ -128,6 +130,7 @@ def measure(scene, folder: Path, n_modes: int):
         "separation": d,
         "G": correlations.mean(axis=0),
         "G_stderr": correlations.std(axis=0, ddof=1) / np.sqrt(k) if k > 1 else np.nan,
+        "G_by_system": correlations,
         "x1": x1,
     }
 
@@ -146,7 +149,8 @@ def predict(scene, n_modes: int, x1, separations):
         [theory_ensemble.force_mode_variance(p, L0, n.size, y, f.origin[0]) for y in lines], axis=0
     )
     disorder = force / (kappa * z**4 + tau * z**2) ** 2
-    all_u2 = thermal[: f.elements] + disorder[: f.elements]
+    all_thermal = thermal[: f.elements]
+    all_u2 = all_thermal + disorder[: f.elements]
     thermal, disorder, z = thermal[:n_modes], disorder[:n_modes], z[:n_modes]
     crossing = np.flatnonzero(disorder < thermal)
     return {
@@ -156,9 +160,29 @@ def predict(scene, n_modes: int, x1, separations):
         "G": shapes.tangent_correlation_from_modes(
             all_u2, L0, x1, separations, element=L0 / f.elements
         ),
+        "G_thermal": shapes.tangent_correlation_from_modes(
+            all_thermal, L0, x1, separations, element=L0 / f.elements
+        ),
         "nonthermal_persistence_length": theory.nonthermal_persistence_length(
             kappa, tau, p.amplitude, p.correlation_length
         ),
+    }
+
+
+# The decay of the tangent correlation, model-free: the e-folding length, the first
+# Δ with G(Δ) ≤ G(0)/e (`analysis.shapes.e_folding_length`), of the measured G (its
+# error the jackknife over the systems, the independent realisations), of the
+# linear-response mode sum and of the thermal part alone, beside the paper's ℓ̃_P.
+
+
+def decay_lengths(measured, predicted) -> dict:
+    d = measured["separation"]
+    length, error = jackknife(lambda G: e_folding_length(d, G), measured["G_by_system"])
+    return {
+        "decay_length": length,
+        "decay_length_stderr": error,
+        "decay_length_linear_response": e_folding_length(d, predicted["G"]),
+        "decay_length_thermal": e_folding_length(d, predicted["G_thermal"]),
     }
 
 
@@ -195,9 +219,18 @@ def main(argv=None):
                 "G_stderr": m["G_stderr"],
                 "G_theory": p["G"],
                 "nonthermal_persistence_length": p["nonthermal_persistence_length"],
+                **decay_lengths(m, p),
             }
         )
-        print(f"τ = {tau:g} pN: q* = {p['q_star']:.3g} µm⁻¹ (linear response)", flush=True)
+        r = results[-1]
+        print(
+            f"τ = {tau:g} pN: q* = {p['q_star']:.3g} µm⁻¹ (linear response); e-folding "
+            f"length of G {r['decay_length']:.3g} ± {r['decay_length_stderr']:.2g} µm "
+            f"(linear response {r['decay_length_linear_response']:.3g}, thermal alone "
+            f"{r['decay_length_thermal']:.3g}, Eq. -2 ℓ̃_P "
+            f"{r['nonthermal_persistence_length']:.3g} µm)",
+            flush=True,
+        )
     if comm.rank == 0:
         write(results, out)
     return results if comm.rank == 0 else None
@@ -240,7 +273,7 @@ def plot(results, path):
         ax.set_title(f"τ = {r['tension']:g} pN", fontsize=9)
         ax.legend(fontsize=7)
         ax = axes[1, j]
-        ax.errorbar(r["separation"], r["G"], yerr=r["G_stderr"], fmt="o", ms=3, label="simulation")
+        ax.errorbar(r["separation"], r["G"], yerr=r["G_stderr"], fmt="o", ms=2, label="simulation")
         ax.plot(r["separation"], r["G_theory"], "C1-", label="mode sum, linear response")
         lp = r["nonthermal_persistence_length"]
         ax.plot(

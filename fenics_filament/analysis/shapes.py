@@ -109,3 +109,24 @@ def tangent_correlation_from_modes(
         c = np.cos(np.outer(x1, z)) * np.cos(np.outer(x1 + d, z))  # (x1, n)
         out.append(np.mean(c @ weight))
     return np.array(out)
+
+
+def e_folding_length(separations, G) -> float:
+    r"""The first separation Δ at which :math:`G(\Delta) \le G(0)/e`, linearly interpolated.
+
+    A model-free decay length of a tangent correlation: for
+    :math:`G \propto e^{-\Delta/\ell}` it is ℓ (Eq. nonthermal-persistence-length);
+    for the thermal correlation of a long filament under tension τ it is the tension
+    length :math:`\sqrt{\kappa/	au}` (:math:`G = rac{k_BT}{2\sqrt{\kappa	au}}
+    e^{-\Delta\sqrt{	au/\kappa}}`). NaN where G(0) ≤ 0 or G stays above G(0)/e over
+    the separations given (``separations[0]`` must be 0).
+    """
+    d, g = np.asarray(separations, dtype=float), np.asarray(G, dtype=float)
+    if d[0] != 0.0 or not g[0] > 0.0:
+        return float("nan")
+    level = g[0] / np.e
+    below = np.flatnonzero(g <= level)
+    if below.size == 0:
+        return float("nan")
+    k = below[0]
+    return float(d[k - 1] + (g[k - 1] - level) / (g[k - 1] - g[k]) * (d[k] - d[k - 1]))

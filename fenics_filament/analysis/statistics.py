@@ -90,3 +90,21 @@ def ensemble_statistics(values_by_system) -> dict:
         if n_systems > 1
         else nan,
     }
+
+
+def jackknife(estimator, samples) -> tuple[float, float]:
+    """(estimate, standard error) of ``estimator`` of the mean of ``samples`` (rows).
+
+    The estimate is ``estimator`` of the mean row; the error is the delete-one
+    jackknife over the rows (e.g. the systems of a run, which are independent
+    realisations): √((k−1)/k Σ (θ_(i) − θ̄)²). NaN error with fewer than two rows.
+    """
+    rows = np.asarray(samples, dtype=float)
+    estimate = float(estimator(rows.mean(axis=0)))
+    k = rows.shape[0]
+    if k < 2:
+        return estimate, float("nan")
+    total = rows.sum(axis=0)
+    leave_out = np.array([estimator((total - rows[i]) / (k - 1)) for i in range(k)])
+    spread = np.sum((leave_out - leave_out.mean()) ** 2)
+    return estimate, float(np.sqrt((k - 1) / k * spread))
