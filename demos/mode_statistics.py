@@ -28,6 +28,11 @@
 #     .venv/bin/python demos/mode_statistics.py                    # quick: ~1.5 min, 1 core
 #     .venv/bin/mpirun -n 2 .venv/bin/python demos/mode_statistics.py
 #     .venv/bin/mpirun -n 8 .venv/bin/python demos/mode_statistics.py --full   # cluster
+#     .venv/bin/mpirun -n 2 .venv/bin/python demos/mode_statistics.py --tensions 0.1 \
+#         --systems 4 --correlation-length 0.8          # another ξ, the same V0
+#
+# Besides the spectra: the e-folding length of G (first Δ with G ≤ G(0)/e) of the
+# simulation, of linear response and of the thermal part, beside Eq. -2's ℓ̃_P.
 #
 # Writes ``mode_statistics.csv`` / ``.json`` / ``.png`` and the runs' folders.
 
@@ -62,6 +67,9 @@ def arguments(argv=None):
     parser.add_argument("--elements", type=int, default=400)
     parser.add_argument("--modes", type=int, default=80, help="sine modes analysed")
     parser.add_argument("--scheme", default="implicit_euler_gibbs")
+    parser.add_argument(
+        "--correlation-length", type=float, help="ξ of the potential [µm] (default the paper's 1.6)"
+    )
     parser.add_argument("--out", default="results/mode_statistics")
     args = parser.parse_args(argv)
     if args.tensions is not None and min(args.tensions) <= 0:
@@ -83,7 +91,7 @@ def scene_for(tension, args):
         {
             "filament": {"length": 20.0, "elements": args.elements, "count": 5, "spacing": 10.0},
             "supports": {"right": {"type": "roller", "force": [tension, 0.0]}},
-            "potential": paper_exponential_potential(),
+            "potential": paper_exponential_potential(correlation_length=args.correlation_length),
             "time": {
                 "dt": 0.01,
                 "steps": args.steps,
@@ -204,6 +212,7 @@ def main(argv=None):
         results.append(
             {
                 "tension": tau,
+                "correlation_length": scene.potential.correlation_length,
                 "kappa": kappa,
                 "length": L0,
                 "E_bend": shapes.bending_energy_per_mode(m["u2"], L0, kappa),
@@ -224,7 +233,8 @@ def main(argv=None):
         )
         r = results[-1]
         print(
-            f"τ = {tau:g} pN: q* = {p['q_star']:.3g} µm⁻¹ (linear response); e-folding "
+            f"τ = {tau:g} pN, ξ = {r['correlation_length']:g} µm: q* = {p['q_star']:.3g} µm⁻¹ "
+            "(linear response); e-folding "
             f"length of G {r['decay_length']:.3g} ± {r['decay_length_stderr']:.2g} µm "
             f"(linear response {r['decay_length_linear_response']:.3g}, thermal alone "
             f"{r['decay_length_thermal']:.3g}, Eq. -2 ℓ̃_P "

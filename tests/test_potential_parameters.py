@@ -87,3 +87,20 @@ def test_box_smaller_than_filament():
     with pytest.raises(SceneError, match=r"^potential\.box: "):
         params.check_covers(0.0, 5.0, -11.0, 0.0)
     make().check_covers(0.0, 5.0, 0.0, 0.0)  # the paper's filament on the edge y = 0
+
+
+def test_paper_exponential_potential_keeps_k_xi_at_another_correlation_length():
+    """The paper's set: 43 × 72 = 3096 modes at ξ = 1.6 µm; at ξ = 0.8 µm the highest
+    wavenumber of the box doubles (k_max ξ kept), at ξ = 3.2 µm the paper's modes stay."""
+    from fenics_filament.potentials.parameters import paper_exponential_potential
+
+    paper = paper_exponential_potential()
+    assert paper["modes"] == [43, 72] and paper["correlation_length"] == 1.6
+    for xi in (0.8, 3.2):
+        table = paper_exponential_potential(correlation_length=xi)
+        assert table["correlation_length"] == xi and table["box"] == paper["box"]
+        k_max = [m / side for m, side in zip(table["modes"], table["box"], strict=True)]
+        k_paper = [m / side for m, side in zip(paper["modes"], paper["box"], strict=True)]
+        scale = max(1.0, 1.6 / xi)
+        assert k_max == pytest.approx([scale * k for k in k_paper], rel=0.02)
+        PotentialParameters.from_mapping(table)  # a valid [potential] table

@@ -224,6 +224,7 @@ def paper_exponential_potential(
     amplitude_scale: float = 1.0,
     seed: int = 11,
     evaluation: str = "hermite_table",
+    correlation_length: float | None = None,
 ) -> dict:
     """The ``[potential]`` table of the paper's exponential potential around ``count``
     filaments of ``length`` µm, ``spacing`` µm apart (the first on y = 0, from x = 0).
@@ -231,16 +232,21 @@ def paper_exponential_potential(
     The box keeps the paper's margins (2 µm in x, half a spacing in y) and its mode density
     (43 modes per 24 µm in x, 72 per 50 µm in y), so the spectrum near the filaments
     is the paper's for any size; 20 µm and 5 filaments give the paper's 3096 modes.
+    ``correlation_length``: another ξ than the paper's 1.6 µm (same V0); below 1.6 µm the
+    mode density grows as 1.6/ξ, so that the highest mode keeps the paper's k ξ.
     """
+    xi = PAPER_EXPONENTIAL["correlation_length"]
+    xi = xi if correlation_length is None else float(correlation_length)
+    density = max(1.0, PAPER_EXPONENTIAL["correlation_length"] / xi)
     box = (length + 4.0, spacing * count)
     modes = tuple(
-        max(1, round(m * side / paper))
+        max(1, round(density * m * side / paper))
         for m, side, paper in zip(PAPER_EXPONENTIAL["modes"], box, PAPER_BOX, strict=True)
     )
     return {
         "kind": "exponential",
         "amplitude": PAPER_EXPONENTIAL["amplitude"] * amplitude_scale,
-        "correlation_length": PAPER_EXPONENTIAL["correlation_length"],
+        "correlation_length": xi,
         "box": list(box),
         "modes": list(modes),
         "origin": [-2.0, -0.5 * spacing],
