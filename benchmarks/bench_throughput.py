@@ -918,8 +918,9 @@ def stack_floor_table(results) -> list[str]:
         "forms' coefficients (redone whenever the iterate changes), and the KSP solve as "
         "SNES runs it (numeric block LU, two triangular solves and one refinement "
         "residual). A step needs (its/step) × (residual + Jacobian + packing + solve) "
-        "plus one last residual and its packing; its/step from the throughput table. No "
-        "Python at all in this bound.\n"
+        "plus one last residual and its packing (taken as half of both forms' "
+        "packing); its/step from the throughput table. No Python at all in this "
+        "bound.\n"
     )
     L.append(
         "| elements | filaments | residual [µs] | Jacobian [µs] | packing [µs] | solve [µs] "
@@ -984,9 +985,9 @@ def where_the_time_goes(results) -> str:
         f"factor + solve at 100 elements. Of the fixed part: "
         + ", ".join(f"{p} {1e6 * a:.0f} µs" for p, a in parts[:4] if a > 0)
         + " per iteration (what each Python callback costs around its C++ call: "
-        "the copy of the iterate, packing the coefficients, the rotation limit, the "
-        "Python convergence test; the C++ work itself is the table 'The floor of "
-        "this stack')."
+        "the copy of the iterate, the rotation limit, the Python convergence test, "
+        "SNES's bookkeeping; the C++ assembly and the packing of the coefficients "
+        "are the table 'The floor of this stack')."
     )
     return "\n".join(lines)
 
@@ -1130,7 +1131,7 @@ stopping Newton one iteration earlier on a predicted step accepts errors of
 correction of each Newton step (shortening the elements by the ½δφ² stretch its
 rotations make) diverges, because the MIP section-force update reads the corrected
 step as strain. The MPI speed-up at 2 ranks is 1.80–1.88 (two runs of this page,
-5000-step runs; 2.0 for the run itself, start-up excluded).
+5000-step runs; 1.94–2.04 for the run itself, start-up excluded).
 """
 
 

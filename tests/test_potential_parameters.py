@@ -104,3 +104,5 @@ def test_paper_exponential_potential_keeps_k_xi_at_another_correlation_length():
         scale = max(1.0, 1.6 / xi)
         assert k_max == pytest.approx([scale * k for k in k_paper], rel=0.02)
         PotentialParameters.from_mapping(table)  # a valid [potential] table
+    with pytest.raises(SceneError, match="correlation_length"):
+        paper_exponential_potential(correlation_length=0.0)

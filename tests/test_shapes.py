@@ -44,6 +44,17 @@ def test_e_folding_length_is_nan_where_undefined():
     assert np.isnan(e_folding_length(d, np.ones_like(d)))  # never decays by 1/e
     assert np.isnan(e_folding_length(d, -np.exp(-d)))  # G(0) < 0
     assert np.isnan(e_folding_length(d[1:], np.exp(-d[1:])))  # no Δ = 0
+    g = np.exp(-d / 0.35)
+    g[2] = np.nan
+    assert np.isnan(e_folding_length(d, g))  # a hole before the crossing
+
+
+def test_e_folding_length_on_and_between_grid_points():
+    d = np.array([0.0, 0.5, 1.0, 1.5])
+    assert e_folding_length(d, np.array([1.0, 0.6, 1 / np.e, 0.1])) == 1.0  # on a point
+    # linear between 0.6 at 0.5 and 0.2 at 1.0: the level 1/e at 0.5 + (0.6 − 1/e)/0.8
+    between = e_folding_length(d, np.array([1.0, 0.6, 0.2, 0.1]))
+    assert between == pytest.approx(0.5 + (0.6 - 1 / np.e) / 0.8, rel=1e-12)
 
 
 def test_jackknife_of_a_mean_is_its_standard_error():

@@ -116,17 +116,19 @@ def e_folding_length(separations, G) -> float:
 
     A model-free decay length of a tangent correlation: for
     :math:`G \propto e^{-\Delta/\ell}` it is ℓ (Eq. nonthermal-persistence-length);
-    for the thermal correlation of a long filament under tension τ it is the tension
-    length :math:`\sqrt{\kappa/	au}` (:math:`G = rac{k_BT}{2\sqrt{\kappa	au}}
-    e^{-\Delta\sqrt{	au/\kappa}}`). NaN where G(0) ≤ 0 or G stays above G(0)/e over
-    the separations given (``separations[0]`` must be 0).
+    for the thermal correlation of an infinite filament under tension τ it is the
+    tension length :math:`\sqrt{\kappa/\tau}` (:math:`G = \frac{k_BT}{2\sqrt{\kappa\tau}}
+    e^{-\Delta\sqrt{\tau/\kappa}}`); pinned ends of a filament of length L lower G by
+    :math:`k_BT/(L\tau)` at every Δ, which shortens it (tests/test_shapes.py). NaN where
+    G(0) ≤ 0, where G stays above G(0)/e over the separations given
+    (``separations[0]`` must be 0), or where a NaN precedes the crossing.
     """
     d, g = np.asarray(separations, dtype=float), np.asarray(G, dtype=float)
     if d[0] != 0.0 or not g[0] > 0.0:
         return float("nan")
     level = g[0] / np.e
     below = np.flatnonzero(g <= level)
-    if below.size == 0:
+    if below.size == 0 or not np.all(np.isfinite(g[: below[0]])):
         return float("nan")
     k = below[0]
     return float(d[k - 1] + (g[k - 1] - level) / (g[k - 1] - g[k]) * (d[k] - d[k - 1]))

@@ -97,7 +97,8 @@ def jackknife(estimator, samples) -> tuple[float, float]:
 
     The estimate is ``estimator`` of the mean row; the error is the delete-one
     jackknife over the rows (e.g. the systems of a run, which are independent
-    realisations): √((k−1)/k Σ (θ_(i) − θ̄)²). NaN error with fewer than two rows.
+    realisations): √((k−1)/k Σ (θ_(i) − θ̄)²). NaN error with fewer than two rows;
+    a NaN in any row makes the estimate and the error NaN.
     """
     rows = np.asarray(samples, dtype=float)
     estimate = float(estimator(rows.mean(axis=0)))

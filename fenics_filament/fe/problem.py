@@ -268,6 +268,8 @@ def _attach_lean_residual(problem) -> None:
     b, (function, _, kwargs) = snes.getFunction()
     kwargs = dict(kwargs or {})
     u, form, bcs = kwargs["u"], kwargs["residual"], kwargs["bcs"]
+    if u.function_space.dofmap.index_map.num_ghosts > 0:
+        return  # a distributed mesh: dolfinx's callback, with its ghost updates
     if any(np.any(bc.g.x.array != 0) if hasattr(bc.g, "x") else bc.g.value != 0 for bc in bcs):
         return
     fixed = fixed_dofs(bcs)
@@ -295,15 +297,22 @@ def _attach_lean_jacobian(problem) -> None:
     packing helpers on every call; this calls the C++ assembler with the same
     packed data, zeroes the Dirichlet rows and columns and puts 1 on their
     diagonal as dolfinx does (the same matrix, bit for bit; 26 → 16 µs per call
-    at 40 elements). Problems with a separate preconditioner form keep dolfinx's.
+    at 40 elements). Like the lean residual it assumes a system on one process
+    (no ghosts to update); problems with a separate preconditioner form, or a
+    distributed mesh, keep dolfinx's callback.
     """
     snes = problem.solver
     A, P, (_, _, kwargs) = snes.getJacobian()
     kwargs = dict(kwargs or {})
-    if kwargs.get("preconditioner") is not None:
-        return
-    u, compiled = kwargs["u"], kwargs["jacobian"]._cpp_object
-    space = kwargs["jacobian"].function_spaces[0]
+    form = kwargs["jacobian"]
+    u = kwargs["u"]
+    if (
+        kwargs.get("preconditioner") is not None
+        or form.function_spaces[0] is not form.function_spaces[1]
+        or u.function_space.dofmap.index_map.num_ghosts > 0
+    ):
+        return  # a preconditioner, a rectangular block or a distributed mesh: dolfinx's
+    compiled, space = form._cpp_object, form.function_spaces[0]
     bcs = [bc._cpp_object for bc in kwargs["bcs"]]
     flush = PETSc.Mat.AssemblyType.FLUSH
 

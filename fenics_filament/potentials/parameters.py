@@ -9,6 +9,7 @@ Conventions (sine box vs periodic box, the mode cut-off) are derived in
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -236,7 +237,10 @@ def paper_exponential_potential(
     mode density grows as 1.6/ξ, so that the highest mode keeps the paper's k ξ.
     """
     xi = PAPER_EXPONENTIAL["correlation_length"]
-    xi = xi if correlation_length is None else float(correlation_length)
+    if correlation_length is not None:
+        xi = float(correlation_length)
+        if not (math.isfinite(xi) and xi > 0):
+            raise SceneError("potential.correlation_length", f"must be > 0 µm (got {xi!r})")
     density = max(1.0, PAPER_EXPONENTIAL["correlation_length"] / xi)
     box = (length + 4.0, spacing * count)
     modes = tuple(
