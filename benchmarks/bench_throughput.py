@@ -1026,9 +1026,10 @@ LEVERS = (
     (
         "lean Jacobian callback (C++ assembler called directly) + the MIP update through"
         " the C++ interpolation (`fe/problem.py`, `fe/system.py`)",
-        "ms/step, 1 filament, 40 / 100 / 400 el.",
-        "0.82 / 1.22 / 2.00",
-        "0.57 / 0.71 / 1.65",
+        "ms/step, 40 / 100 / 400 el. × 1, 400 el. × 5; paired runs of the two"
+        " commits, alternated, the least of two",
+        "0.72 / 0.90 / 1.73 / 7.18",
+        "0.50 / 0.63 / 1.46 / 6.83",
         "none (the same states, bit for bit)",
     ),
     (
@@ -1099,8 +1100,13 @@ STATIC_NOTES = """\
 ## The levers taken, before → after
 
 Each row's "before" is the run of this page that preceded the lever (2026-12-14
-16:00 for the first four, 19:49 for the lean callbacks), its "after" the run that
-followed it; the last two rows compare the first run with this one.
+16:00 for the first four), its "after" the run that followed it; the lean callbacks
+were timed in paired runs of the commit before and after them, alternated on the
+same machine (`benchmarks/step_time.py`, its docstring gives the loop; the least of
+two runs each), because the page's runs are hours apart on a shared
+machine and the gain is a fixed cost per Newton iteration (30 % at 40 and 100
+elements, 5 % at 400 × 5, within the noise at 40 × 50). The last two rows compare
+the first run with this one, and carry that machine's drift.
 
 {levers}
 

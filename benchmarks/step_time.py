@@ -1,0 +1,64 @@
+"""Time per Brownian step of one configuration, for paired comparisons of two commits.
+
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/step_time.py 400 5
+
+The paper's filament (L0 = 20 µm, τ = 1 pN, 293 K, pinned–roller, Δt = 0.01 s,
+rtol 1e-6, the run's Newton settings), ``elements`` elements and ``filaments``
+filaments in one system, from the static state; after 20 warm-up steps, three
+blocks of steps (about 3000 filament-elements' worth each), the least time per
+step of the three. One line: elements, filaments, ms/step.
+
+A lever whose gain is a few % is timed against the commit before it, the two
+alternated on the same machine (docs/throughput.md, "The levers taken")::
+
+    git worktree add /tmp/before <commit>
+    for tree in /tmp/before "$PWD" /tmp/before "$PWD"; do
+        (cd /tmp && OPENBLAS_NUM_THREADS=1 PYTHONPATH=$tree \\
+            "$OLDPWD"/.venv/bin/python "$OLDPWD"/benchmarks/step_time.py 400 5)
+    done
+"""
+
+import sys
+import time
+
+import dolfinx_solver  # noqa: F401  (MPI before dolfinx)
+
+from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.io.scene import brownian_solver, scene_from_mapping
+from fenics_filament.physics.overdamped import OverdampedStepper
+from fenics_filament.physics.static import solve_static
+
+
+def step_time(elements: int, filaments: int, blocks: int = 3) -> float:
+    """Least seconds per step over ``blocks`` blocks, after 20 warm-up steps."""
+    scene = scene_from_mapping(
+        {
+            "filament": {"length": 20.0, "elements": elements, "count": filaments, "spacing": 10.0},
+            "supports": {
+                "left": {"type": "pinned"},
+                "right": {"type": "roller", "force": [1.0, 0.0]},
+            },
+            "time": {"dt": 0.01, "steps": 10},
+            "solver": {"rtol": 1e-6},
+        }
+    )
+    system = FilamentSystem(scene.filament, scene.supports)
+    solve_static(system, scene.solver)
+    stepper = OverdampedStepper(
+        system, scene.environment, scene.drag, 0.01, brownian_solver(scene), seed=1
+    )
+    for k in range(20):
+        stepper.step(k)
+    n = max(200, int(3000 / (elements * filaments / 40)))
+    best = float("inf")
+    for block in range(blocks):
+        t0 = time.perf_counter()
+        for k in range(20 + block * n, 20 + (block + 1) * n):
+            stepper.step(k)
+        best = min(best, (time.perf_counter() - t0) / n)
+    return best
+
+
+if __name__ == "__main__":
+    elements, filaments = int(sys.argv[1]), int(sys.argv[2])
+    print(f"{elements} {filaments} {1e3 * step_time(elements, filaments):.3f} ms/step")
