@@ -160,6 +160,16 @@ def test_result_block_names_the_error_bars_of_the_summary():
     assert "deviation -0.50 (ensemble.deviation_from_theory_in_se" in text
 
 
+def test_result_block_warns_when_many_steps_were_solved_again():
+    """More than 1 % of the steps refined (measured: 11 % in the paper's potential at
+    0.01 pN and Δt = 1 s, with a biased result) is said on the console; a few are not."""
+    for refined, warned in ((544, True), (3, False)):
+        newton = {"steps": 4800, "iterations_per_step": 8.9, "refined_steps": refined}
+        text = result_block({**BROWNIAN, "newton": newton}, "out")
+        assert f"{refined} of 4800 steps solved again" in text
+        assert ("time.dt is large for this scene" in text) is warned, text
+
+
 # ---------------------------------------------------------------- slices and merge
 
 SCENE = BROWNIAN_SCENE.format(steps=60)

@@ -162,6 +162,13 @@ def _newton_line(newton: dict) -> str:
             + ", ".join(how)
             + ")"
         )
+        if refined > 0.01 * newton["steps"]:
+            parts.append(
+                "more than 1 % of the steps needed that: time.dt is large for this scene "
+                "(in a potential at weak tension such steps can buckle compressed parts "
+                "of the filament and bias the result, docs/dynamics.md 'Other limits'); "
+                "compare with a smaller time.dt"
+            )
     limited = newton.get("limited_newton_steps", 0)
     if limited:
         parts.append(
