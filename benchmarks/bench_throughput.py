@@ -48,13 +48,10 @@ import numpy as np
 from scipy.linalg import lapack
 
 from fenics_filament.analysis.statistics import mean_and_error
-from fenics_filament.fe.coupling import PotentialCoupling
-from fenics_filament.fe.system import FilamentSystem
+from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.io.scene import brownian_solver, scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper
-from fenics_filament.physics.static import solve_static
 from fenics_filament.physics.trajectory import Trajectory
-from fenics_filament.potentials import brownian_evaluation, sample_field
+from fenics_filament.potentials import brownian_evaluation
 
 ROOT = Path(__file__).resolve().parents[1]
 DT = 0.01
@@ -119,27 +116,10 @@ def build(elements: int, count: int, potential: str = "none", solver=None, order
     ``ordering``: the LU ordering instead of the default (``natural``), e.g. ``nd``.
     """
     scene = scene_for(elements, count, potential)
-    system = FilamentSystem(scene.filament, scene.supports)
-    solve_static(system, scene.solver, name="throughput_start")
-    start = system.w.x.array.copy()
-    coupling = None
-    evaluation = None
-    if scene.potential is not None:
-        resolved = brownian_evaluation(scene.potential)
-        evaluation = resolved.evaluation
-        coupling = PotentialCoupling(system, sample_field(resolved, 0))
-    stepper = OverdampedStepper(
-        system,
-        scene.environment,
-        scene.drag,
-        DT,
-        brownian_solver(scene) if solver is None else solver,
-        coupling=coupling,
-        seed=scene.ensemble.seed,
-        max_depth=scene.solver.max_substep_depth,
-        scheme=scene.time.scheme,
-    )
-    stepper.evaluation = evaluation
+    resolved = None if scene.potential is None else brownian_evaluation(scene.potential)
+    stepper = brownian_stepper(scene, resolved, solver=solver)
+    start = stepper.system.w.x.array.copy()
+    stepper.evaluation = None if resolved is None else resolved.evaluation
     if ordering is not None:
         stepper.problem.solver.getKSP().getPC().setFactorOrdering(ordering)
     return stepper, start

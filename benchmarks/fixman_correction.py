@@ -29,11 +29,9 @@ import dolfinx_solver  # noqa: F401  (MPI before dolfinx)
 import numpy as np
 
 from fenics_filament.analysis.references import thermal_reference
-from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import brownian_solver, scene_from_mapping
+from fenics_filament.ensemble.tasks import brownian_stepper
+from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.fixman import fixman_moments
-from fenics_filament.physics.overdamped import OverdampedStepper
-from fenics_filament.physics.static import solve_static
 
 
 def scene_for(elements: int, filaments: int, dt: float, steps: int):
@@ -65,17 +63,8 @@ def end_of_step_fixman(stepper) -> None:
 
 
 def run(scene, variant: str, burn: int) -> dict:
-    system = FilamentSystem(scene.filament, scene.supports)
-    solve_static(system, scene.solver)
-    stepper = OverdampedStepper(
-        system,
-        scene.environment,
-        scene.drag,
-        scene.time.dt,
-        brownian_solver(scene),
-        seed=11,
-        fixman=variant != "off",
-    )
+    stepper = brownian_stepper(scene, seed=11, fixman=variant != "off")
+    system = stepper.system
     if variant == "implicit":
         end_of_step_fixman(stepper)
     steps = scene.time.steps

@@ -22,11 +22,9 @@ import dolfinx_solver  # noqa: F401  (MPI before dolfinx)
 import numpy as np
 
 from fenics_filament.analysis.statistics import mean_and_error
+from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import sine_mode_functionals
-from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import brownian_solver, drag_coefficients, scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper
-from fenics_filament.physics.static import solve_static
+from fenics_filament.io.scene import drag_coefficients, scene_from_mapping
 from fenics_filament.theory import thermal
 
 L0, TAU = 20.0, 1.0
@@ -50,12 +48,9 @@ def scene_for(elements: int, dt: float, steps: int, isotropic: bool = False):
 
 def mode_variances(scene, seed: int, burn: int):
     """(⟨a_n²⟩, its error, Gibbs variance) per sine mode, one run of ``seed``."""
-    system = FilamentSystem(scene.filament, scene.supports)
-    solve_static(system, scene.solver)
+    stepper = brownian_stepper(scene, seed=seed)
+    system = stepper.system
     static = system.w.x.array.copy()
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, scene.time.dt, brownian_solver(scene), seed=seed
-    )
     K, _, free = stepper.linearisation()
     A = sine_mode_functionals(system, free, np.arange(1, scene.filament.elements + 1))
     gibbs = np.einsum("ni,ij,nj->n", A, thermal.chain_gibbs_covariance(K, stepper.kT), A)

@@ -23,10 +23,8 @@ import time
 
 import dolfinx_solver  # noqa: F401  (MPI before dolfinx)
 
-from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import brownian_solver, scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper
-from fenics_filament.physics.static import solve_static
+from fenics_filament.ensemble.tasks import brownian_stepper
+from fenics_filament.io.scene import scene_from_mapping
 
 
 def step_time(elements: int, filaments: int, blocks: int = 3) -> float:
@@ -42,11 +40,7 @@ def step_time(elements: int, filaments: int, blocks: int = 3) -> float:
             "solver": {"rtol": 1e-6},
         }
     )
-    system = FilamentSystem(scene.filament, scene.supports)
-    solve_static(system, scene.solver)
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, 0.01, brownian_solver(scene), seed=1
-    )
+    stepper = brownian_stepper(scene, seed=1)
     for k in range(20):
         stepper.step(k)
     n = max(200, int(3000 / (elements * filaments / 40)))

@@ -15,11 +15,9 @@ import pytest
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import excess_length_hessian, sine_mode_functionals
-from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper
-from fenics_filament.physics.static import solve_static
 from fenics_filament.theory import thermal
 
 TAU = 1.0  # pN
@@ -42,18 +40,8 @@ def _scene(elements=20, length=4.0, dt=0.01, scheme="implicit_euler_gibbs", coun
 
 
 def _stepper(scene, seed=3):
-    system = FilamentSystem(scene.filament, scene.supports)
-    solve_static(system, scene.solver)
-    stepper = OverdampedStepper(
-        system,
-        scene.environment,
-        scene.drag,
-        scene.time.dt,
-        scene.solver,
-        seed=seed,
-        scheme=scene.time.scheme,
-    )
-    return system, stepper
+    stepper = brownian_stepper(scene, solver=scene.solver, seed=seed)
+    return stepper.system, stepper
 
 
 @pytest.mark.parametrize("dt", [1e-3, 1e-2, 1e-1])

@@ -167,6 +167,39 @@ class AthermalTask:
 TIMESERIES_UNITS = {"excess_length": "um", "time": "s"}
 
 
+def brownian_stepper(
+    scene: Scene, potential=None, solver=None, seed: int | None = None, **options
+) -> OverdampedStepper:
+    """The stepper of a Brownian run of ``scene``, built as :class:`BrownianTask` builds it.
+
+    Its system (``stepper.system``) at the static equilibrium of the end loads; the
+    run's Newton settings (:func:`io.scene.brownian_solver`) unless ``solver``; the
+    ensemble's seed unless ``seed``; the scene's noise sign, substep depth and
+    scheme; with ``potential`` (parameters with ``evaluation`` resolved) a coupling
+    to its realisation 0 (``stepper.coupling``). ``options``: further
+    :class:`OverdampedStepper` keywords (e.g. ``fixman``). Benchmarks and tests
+    build their steppers here, so that they step what a run steps.
+    """
+    system = FilamentSystem(scene.filament, scene.supports)
+    solve_static(system, scene.solver, name="brownian_start")
+    coupling = None
+    if potential is not None:
+        coupling = PotentialCoupling(system, sample_field(potential, 0))
+    return OverdampedStepper(
+        system,
+        scene.environment,
+        scene.drag,
+        scene.time.dt,
+        brownian_solver(scene) if solver is None else solver,
+        coupling=coupling,
+        seed=scene.ensemble.seed if seed is None else seed,
+        noise_sign=scene.ensemble.noise_sign,
+        max_depth=scene.solver.max_substep_depth,
+        scheme=scene.time.scheme,
+        **options,
+    )
+
+
 class BrownianTask:
     """Brownian trajectories: system ``k`` runs ``time.steps`` steps of its own noise.
 
@@ -189,25 +222,9 @@ class BrownianTask:
         return self.scene.time.steps
 
     def _build(self):
-        scene = self.scene
-        system = FilamentSystem(scene.filament, scene.supports)
-        solve_static(system, scene.solver, name="brownian_start")
-        self.start = system.w.x.array.copy()
-        self.coupling = None
-        if scene.potential is not None:
-            self.coupling = PotentialCoupling(system, sample_field(self.potential, 0))
-        self._stepper = OverdampedStepper(
-            system,
-            scene.environment,
-            scene.drag,
-            scene.time.dt,
-            brownian_solver(scene),
-            coupling=self.coupling,
-            seed=scene.ensemble.seed,
-            noise_sign=scene.ensemble.noise_sign,
-            max_depth=scene.solver.max_substep_depth,
-            scheme=scene.time.scheme,
-        )
+        self._stepper = brownian_stepper(self.scene, self.potential)
+        self.start = self._stepper.system.w.x.array.copy()
+        self.coupling = self._stepper.coupling
 
     def run(self, k: int, ctx) -> dict:
         """Advance system ``k`` to the end (or raise Interrupted/StepFailure after a checkpoint)."""
