@@ -31,6 +31,12 @@ harmonic − 1, projected (Fixman) law / harmonic − 1 and the same for ⟨u_1�
 mode 1). Prototype values: +0.068 % and +2.09 % at 50 elements (isotropic: +3.10 %),
 +1.36 % ± 0.06 % at 400.
 
+**Options.** ``--bands``: per band of sine modes (docs/dynamics.md). ``--shear``: the
+whole Gram matrix of the (Γ1, Γ2) rows with the rotational mobility, which changes no
+band by more than 0.03 %. ``--frozen-rate X --dt Δt``: the model of a finite step,
+which also freezes the bending modes with λΔt > X (docs/dynamics.md, "What a finite
+step does to the law"; dense metric, about 6 min per 2000 samples at 400 elements).
+
 Context: docs/dynamics.md, "Implicit Euler with Gibbs noise", paragraph "Where it is not
 exact" (the few-% deviation of implicit_euler_gibbs on the nonlinear beam).
 """
@@ -84,6 +90,70 @@ def logdetZ(theta, h, P, N, zpar, zperp):
     return logdet
 
 
+def logdetZ_with_shear(theta, h, P, N, zpar, zperp):
+    """ln det of the whole constraint Gram matrix, the rows (Γ1_e, Γ2_e) of every element.
+
+    Z = ∇Γ M ∇Γᵀ over the nodal (u, θ) with M the translational mobility of
+    :func:`logdetZ` and the rotational 1/(ζ_r w_i); on the manifold ∇Γ1_e = ±t1_e/h,
+    ∇Γ2_e = ±t2_e/h on the translations and −½ on the rotations of the element's two
+    nodes. Block tridiagonal in 2×2 blocks, determinant by block LU. It checks that
+    dropping the shear block (as :func:`logdetZ` does) changes nothing.
+    """
+    B = theta.shape[0]
+    phi = theta @ P.T
+    t1 = np.stack([np.cos(phi), np.sin(phi)], -1)
+    G = np.stack([t1, np.stack([-t1[..., 1], t1[..., 0]], -1)], -2)  # rows t1_e, t2_e
+    tn = np.stack([np.cos(theta), np.sin(theta)], -1)
+    w = np.full(N + 1, h)
+    w[0] = w[-1] = h / 2
+    tt = np.einsum("bic,bid->bicd", tn, tn)
+    M = (tt / zpar + (np.eye(2) - tt) / zperp) / w[None, :, None, None]
+    M[:, 0] = 0.0  # pinned
+    M[:, N] = 0.0  # roller: x only
+    M[:, N, 0, 0] = 1.0 / ((zpar * tn[:, N, 0] ** 2 + zperp * tn[:, N, 1] ** 2) * w[N])
+    rotation = 1.0 / (rg.ZROT * w)
+    logdet = np.zeros(B)
+    pivot = None
+    for e in range(N):
+        d = G[:, e] @ (M[:, e] + M[:, e + 1]) @ np.swapaxes(G[:, e], -1, -2) / h**2
+        d[:, 1, 1] += 0.25 * (rotation[e] + rotation[e + 1])
+        if pivot is not None:  # block (e, e−1), through their shared node e
+            lower = -(G[:, e] @ M[:, e] @ np.swapaxes(G[:, e - 1], -1, -2)) / h**2
+            lower[:, 1, 1] += 0.25 * rotation[e]
+            d = d - lower @ np.linalg.solve(pivot, np.swapaxes(lower, -1, -2))
+        pivot = d
+        logdet += np.log(np.linalg.det(pivot))
+    return logdet
+
+
+def frozen_modes_logdet(N, dt, rate_limit, base=logdetZ):
+    """ln det Z of the constraints plus the bending modes one step of Δt freezes (a model).
+
+    The model: an implicit-Euler-type step resolves with its drag only the bending modes
+    with λ_n Δt ≤ ``rate_limit`` (λ_n = (κ z_n⁴ + τ z_n²)/ζ_⊥); the faster ones answer
+    statically each step and act on the slow ones as further frozen constraints
+    f_n(θ) = Σ_i cos(nπ i/N) θ_i. The projected law on what is left carries the
+    additional factor √det(F g⁻¹ Fᵀ), g the drag metric of the manifold in the
+    coordinates θ_0..θ_{N−1} (``rigid_chain_gibbs.metric_matrix``, dense: O(N³) per
+    sample) and F = ∂f/∂x. Returns the function of the samples that
+    :func:`weighted_samples` takes as ``logdet``.
+    """
+    n = np.arange(1, N + 1)
+    z = n * np.pi / rg.L
+    fast = n[(rg.EI * z**4 + rg.TAU * z**2) / rg.ZPERP * dt > rate_limit]
+    cosines = np.cos(np.pi * np.outer(fast, np.arange(N + 1)) / N)
+
+    def logdet(theta, h, P, N_, zpar, zperp):
+        value = base(theta, h, P, N_, zpar, zperp)
+        if len(fast):
+            g, T = rg.metric_matrix(theta, h, P, N_, zpar, zperp)
+            F = np.einsum("fi,bik->bfk", cosines, T)
+            value = value + np.linalg.slogdet(F @ np.linalg.solve(g, np.swapaxes(F, 1, 2)))[1]
+        return value
+
+    return logdet, len(fast)
+
+
 def paired(wt, f, fh, nb=40):
     """(weighted mean of f) − (mean of fh), and its error from nb batch means."""
     m = [
@@ -93,7 +163,7 @@ def paired(wt, f, fh, nb=40):
     return (np.sum(wt * f) / np.sum(wt) - fh.mean()), np.std(m, ddof=1) / np.sqrt(nb)
 
 
-def weighted_samples(N, S, seed=1, iso=False, batch=2000):
+def weighted_samples(N, S, seed=1, iso=False, batch=2000, logdet=logdetZ):
     """Batches of the rigid-element chain by importance sampling from its harmonic law.
 
     Yields (phi, phi_lin, w, wf) per batch: the element angles of the exact chain and
@@ -104,7 +174,7 @@ def weighted_samples(N, S, seed=1, iso=False, batch=2000):
     rng = np.random.default_rng(seed)
     Lc = np.linalg.cholesky(np.linalg.inv(Q))
     zpar, zperp = (rg.ZPERP, rg.ZPERP) if iso else (rg.ZPAR, rg.ZPERP)
-    z0 = logdetZ(np.zeros((1, N + 1)), h, P, N, zpar, zperp)[0]
+    z0 = logdet(np.zeros((1, N + 1)), h, P, N, zpar, zperp)[0]
     for _ in range(S // batch):
         x = rng.standard_normal((batch, N)) @ Lc.T
         th_lin = x @ A.T
@@ -114,7 +184,7 @@ def weighted_samples(N, S, seed=1, iso=False, batch=2000):
         th, last, ok = rg.complete(x, h)
         U, phi = rg.energy(th, h, D, P)
         lw = -(U - Uh) / rg.KT - np.log(np.cos(last))
-        yield phi, phi_lin, np.exp(lw), np.exp(lw + 0.5 * (logdetZ(th, h, P, N, zpar, zperp) - z0))
+        yield phi, phi_lin, np.exp(lw), np.exp(lw + 0.5 * (logdet(th, h, P, N, zpar, zperp) - z0))
 
 
 def run(N, S, seed=1, iso=False, batch=2000):
@@ -148,7 +218,7 @@ def run(N, S, seed=1, iso=False, batch=2000):
 BANDS = ((1, 2), (3, 7), (8, 20), (21, 60), (61, 150), (151, 300), (301, None))
 
 
-def run_bands(N, S, seed=1, iso=False, batch=2000, angles=False):
+def run_bands(N, S, seed=1, iso=False, batch=2000, angles=False, logdet=logdetZ):
     """Per band of sine modes of y(s), for Σ (L/4) z_n² ⟨a_n²⟩: exact Gibbs / harmonic − 1
     and projected (Fixman) law / exact Gibbs − 1.
 
@@ -181,7 +251,7 @@ def run_bands(N, S, seed=1, iso=False, batch=2000, angles=False):
         return phi @ project if angles else np.cumsum(h * phi, -1)[:, :-1] @ project
 
     gibbs, fixman, harmonic = [], [], []  # per batch: (Σ w, Σ w a_n²); harmonic ⟨a_n²⟩
-    for phi, phi_lin, w, wf in weighted_samples(N, S, seed, iso, batch):
+    for phi, phi_lin, w, wf in weighted_samples(N, S, seed, iso, batch, logdet):
         a2 = amplitudes(phi) ** 2
         gibbs.append((w.sum(), w @ a2))
         fixman.append((wf.sum(), wf @ a2))
@@ -220,15 +290,36 @@ def main():
     parser.add_argument("--bands", action="store_true", help="per band of sine modes")
     parser.add_argument("--angles", action="store_true", help="--bands of the angle modes")
     parser.add_argument("--tension", type=float, default=None, help="τ [pN] (default 1)")
+    parser.add_argument(
+        "--shear", action="store_true", help="--bands with the whole (Γ1, Γ2) Gram matrix"
+    )
+    parser.add_argument(
+        "--frozen-rate",
+        type=float,
+        default=None,
+        metavar="X",
+        help="--bands with the bending modes of λΔt > X frozen too (needs --dt)",
+    )
+    parser.add_argument("--dt", type=float, default=None, help="Δt [s] of --frozen-rate")
     args = parser.parse_args()
     N, S, iso = args.elements, args.samples, args.iso is not None
     if args.tension is not None:
         rg.TAU = args.tension
-    if args.bands or args.angles:
+    logdet, batch, model = logdetZ, 2000, "Fixman law"
+    if args.shear:
+        logdet, model = logdetZ_with_shear, "Fixman law with the shear rows"
+    if args.frozen_rate is not None:
+        if args.dt is None or args.dt <= 0:
+            parser.error("--frozen-rate needs --dt > 0")
+        logdet, frozen = frozen_modes_logdet(N, args.dt, args.frozen_rate, logdet)
+        batch = 250  # the dense metric: (batch, 2N+2, N) arrays
+        model = f"law, {frozen} modes of λΔt > {args.frozen_rate:g} frozen (Δt = {args.dt:g} s)"
+    if args.bands or args.angles or args.shear or args.frozen_rate is not None:
         which = "angle modes (bending energy)" if args.angles else "sine modes of y"
         print(f"N={N} iso={iso} S={S} τ={rg.TAU} pN, per band of {which}:")
-        print("| modes | share | exact Gibbs / harmonic − 1 | Fixman law / exact Gibbs − 1 |")
-        for first, last, share, g, ge, f, fe in run_bands(N, S, iso=iso, angles=args.angles):
+        print(f"| modes | share | exact Gibbs / harmonic − 1 | {model} / exact Gibbs − 1 |")
+        rows = run_bands(N, S, iso=iso, batch=batch, angles=args.angles, logdet=logdet)
+        for first, last, share, g, ge, f, fe in rows:
             print(f"| {first}–{last} | {share:.1%} | {g:+.2%} ± {ge:.2%} | {f:+.2%} ± {fe:.2%} |")
         return
 

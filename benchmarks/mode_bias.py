@@ -13,6 +13,13 @@ linearised stiffness). Per band of modes: the band's share of the quadratic ΔL
 ends (continuum rates (κz⁴ + τz²)/ζ⊥). The seeds run one after the other; run
 several processes with different ``--seeds`` and ``--save``/``--load`` to use more
 cores.
+
+``--reweight X [X ...]`` (measurement of a model, docs/dynamics.md, "What a finite step
+does to the law"): each step past the burn-in is also weighted by 1/√det G_slow(θ),
+G_slow the drag metric of the slow bending modes (the cosine modes of θ with
+λ_n Δt ≤ X, restricted to the roller constraint), relative to the static state;
+printed per band beside the plain bias, with the paired shift and its error from
+block means (10 blocks per seed).
 """
 
 import argparse
@@ -46,22 +53,119 @@ def scene_for(elements: int, dt: float, steps: int, isotropic: bool = False):
     return scene_from_mapping(table)
 
 
-def mode_variances(scene, seed: int, burn: int):
-    """(⟨a_n²⟩, its error, Gibbs variance) per sine mode, one run of ``seed``."""
+def slow_metric_bases(elements: int, dt: float, rate_limits, bending_stiffness, zeta_perp):
+    """Per limit X, the normalised cosine modes n = 0 … n_X of the nodal θ, λ_n Δt ≤ X."""
+    z = np.arange(1, elements + 1) * np.pi / L0
+    rate = (bending_stiffness * z**4 + TAU * z**2) / zeta_perp
+    nodes = np.arange(elements + 1)
+    bases = []
+    for limit in rate_limits:
+        slow = int(np.sum(rate * dt <= limit))
+        basis = np.cos(np.pi * np.outer(nodes, np.arange(slow + 1)) / elements)
+        bases.append(basis / np.linalg.norm(basis, axis=0))
+    return bases
+
+
+def slow_metric_logdet(theta, basis, h, zeta):
+    """ln det of the drag metric of the slow modes ``basis`` at nodal rotations theta.
+
+    The pinned–roller chain on its inextensible, shear-rigid manifold: element angles
+    φ_e = (θ_e + θ_{e+1})/2, node displacements δx_i = Σ_{e<i} h t2(φ_e) δφ_e; the slow
+    directions are the combinations of ``basis`` that keep the roller at y = 0; the
+    metric Σ_i w_i δx_iᵀ ζ(θ_i) δx_i + ζ_r Σ_i w_i δθ_i² (Eq. D3).
+    """
+    elements = len(theta) - 1
+    zpar, zperp, zrot = zeta
+    phi = 0.5 * (theta[:-1] + theta[1:])
+    height = np.zeros(elements + 1)  # ∂y_N/∂θ_i / h
+    height[:-1] += 0.5 * np.cos(phi)
+    height[1:] += 0.5 * np.cos(phi)
+    q, _ = np.linalg.qr((height @ basis)[:, None], mode="complete")
+    S = basis @ q[:, 1:]
+    dphi = 0.5 * (S[:-1] + S[1:])
+    zero = np.zeros((1, S.shape[1]))
+    dx = np.vstack([zero, np.cumsum(-h * np.sin(phi)[:, None] * dphi, axis=0)])
+    dy = np.vstack([zero, np.cumsum(h * np.cos(phi)[:, None] * dphi, axis=0)])
+    w = np.full(elements + 1, h)
+    w[0] = w[-1] = h / 2
+    along = np.cos(theta)[:, None] * dx + np.sin(theta)[:, None] * dy
+    metric = (
+        (along * (w * (zpar - zperp))[:, None]).T @ along
+        + zperp * ((dx * w[:, None]).T @ dx + (dy * w[:, None]).T @ dy)
+        + zrot * (S * w[:, None]).T @ S
+    )
+    return np.linalg.slogdet(metric)[1]
+
+
+def mode_variances(scene, seed: int, burn: int, rate_limits=()):
+    """(⟨a_n²⟩, its error, Gibbs variance) per sine mode, one run of ``seed``.
+
+    With ``rate_limits`` also the squares per step and, per limit, the slow-metric
+    log-determinant per step relative to the static state (:func:`slow_metric_logdet`).
+    """
     stepper = brownian_stepper(scene, seed=seed)
     system = stepper.system
     static = system.w.x.array.copy()
     K, _, free = stepper.linearisation()
     A = sine_mode_functionals(system, free, np.arange(1, scene.filament.elements + 1))
     gibbs = np.einsum("ni,ij,nj->n", A, thermal.chain_gibbs_covariance(K, stepper.kT), A)
-    squares = []
+    f, N = scene.filament, scene.filament.elements
+    theta_dofs = stepper.th[np.argsort(system.node_coordinates[:, 0])]
+    bases = slow_metric_bases(N, scene.time.dt, rate_limits, f.bending_stiffness, stepper.zeta[1])
+    h = L0 / N
+    reference = [slow_metric_logdet(np.zeros(N + 1), b, h, stepper.zeta) for b in bases]
+    squares, logdets = [], []
     for k in range(scene.time.steps):
         stepper.step(k)
         if k >= burn:
-            squares.append((A @ (system.w.x.array - static)[free]) ** 2)
+            x = system.w.x.array
+            squares.append((A @ (x - static)[free]) ** 2)
+            if bases:
+                theta = x[theta_dofs]
+                logdets.append(
+                    [
+                        slow_metric_logdet(theta, b, h, stepper.zeta) - r
+                        for b, r in zip(bases, reference, strict=True)
+                    ]
+                )
     squares = np.array(squares)
     errors = np.array([mean_and_error(squares[:, i])["stderr"] for i in range(squares.shape[1])])
+    if rate_limits:
+        return squares.mean(axis=0), errors, gibbs, squares, np.array(logdets)
     return squares.mean(axis=0), errors, gibbs
+
+
+def reweighted_bands(runs, weight, gibbs, blocks=10):
+    """Per band: plain bias and, per limit, the reweighted bias and paired shift (± errors).
+
+    ``runs``: (squares, logdets) per seed; each seed cut into ``blocks`` blocks, the
+    errors the spread of the block values.
+    """
+
+    def bias(sq, wts, band):
+        mean = (wts[:, None] * sq[:, band]).sum(axis=0) / wts.sum()
+        return np.sum(weight[band] * mean) / np.sum(weight[band] * gibbs[band]) - 1
+
+    rows = []
+    for first, last in (*BANDS, (1, None)):
+        last = len(gibbs) if last is None else min(last, len(gibbs))
+        if first > last:
+            continue
+        band = slice(first - 1, last)
+        values = []
+        for squares, logdets in runs:
+            for block in np.array_split(np.arange(len(squares)), blocks):
+                row = [bias(squares[block], np.ones(len(block)), band)]
+                for j in range(logdets.shape[1]):
+                    lw = -0.5 * logdets[block, j]
+                    row.append(bias(squares[block], np.exp(lw - lw.max()), band))
+                values.append(row)
+        values = np.array(values)
+        error = values.std(axis=0, ddof=1) / np.sqrt(len(values))
+        shift = values[:, 1:] - values[:, :1]
+        shift_error = shift.std(axis=0, ddof=1) / np.sqrt(len(values))
+        rows.append((first, last, values.mean(axis=0), error, shift.mean(axis=0), shift_error))
+    return rows
 
 
 def main():
@@ -74,9 +178,36 @@ def main():
     parser.add_argument("--save", help="write the per-seed variances to this .npz")
     parser.add_argument("--load", nargs="*", default=[], help="add saved .npz runs")
     parser.add_argument("--isotropic", action="store_true", help="ζ_∥ = ζ_⊥ (4πη)")
+    parser.add_argument(
+        "--reweight",
+        type=float,
+        nargs="+",
+        default=(),
+        metavar="X",
+        help="also reweight by the slow modes' metric, slow = λΔt ≤ X (not with --save/--load)",
+    )
     args = parser.parse_args()
+    if args.reweight and (args.save or args.load):
+        parser.error("--reweight keeps every step in memory: not with --save/--load")
     scene = scene_for(args.elements, args.dt, args.steps, args.isotropic)
-    runs = [mode_variances(scene, seed, args.burn) for seed in args.seeds]
+    runs = [mode_variances(scene, seed, args.burn, args.reweight) for seed in args.seeds]
+    if args.reweight:
+        gibbs = runs[0][2]
+        z = np.arange(1, len(gibbs) + 1) * np.pi / L0
+        rows = reweighted_bands([r[3:] for r in runs], L0 / 4 * z**2, gibbs)
+        print(
+            f"{len(runs)} runs × {args.steps} steps, {args.elements} elements, Δt = {args.dt:g} s"
+        )
+        head = " | ".join(f"reweighted, λΔt ≤ {x:g} (shift)" for x in args.reweight)
+        print(f"| modes n | bias in band | {head} |")
+        for first, last, value, error, shift, shift_error in rows:
+            cells = " | ".join(
+                f"{100 * v:+.2f} % ({100 * d:+.2f} ± {100 * e:.2f})"
+                for v, d, e in zip(value[1:], shift, shift_error, strict=True)
+            )
+            print(f"| {first}–{last} | {100 * value[0]:+.2f} % ± {100 * error[0]:.2f} | {cells} |")
+        return
+    runs = [r[:3] for r in runs]
     if args.save:
         np.savez(args.save, runs=np.array(runs))
     for path in args.load:

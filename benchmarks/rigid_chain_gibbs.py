@@ -93,12 +93,13 @@ def complete(x, h):
     return th, last, ok
 
 
-def logmetric(theta, h, P, N):
-    """log √det(Jᵀ C J) on the manifold, coordinates x = θ_0..θ_{N-1}.
+def metric_matrix(theta, h, P, N, zpar=ZPAR, zperp=ZPERP):
+    """(g, T): the drag metric Jᵀ C J on the manifold in coordinates x = θ_0..θ_{N-1}, and
+    T = ∂θ/∂x (θ_N from the constraint's tangent), per sample of theta (batch, N+1).
 
-    J maps δx to the nodal (δu_x, δu_y, δθ) of the inextensible chain (θ_N from the
-    constraint's tangent), C is the nodal drag (trapezoidal weights w_i, ζ_∥ along and
-    ζ_⊥ across the node's tangent (cos θ_i, sin θ_i), ζ_r on θ).
+    J maps δx to the nodal (δu_x, δu_y, δθ) of the inextensible chain, C is the nodal
+    drag (trapezoidal weights w_i, ζ_∥ along and ζ_⊥ across the node's tangent
+    (cos θ_i, sin θ_i), ζ_r on θ).
     """
     B = theta.shape[0]
     phi = theta @ P.T
@@ -119,10 +120,15 @@ def logmetric(theta, h, P, N):
     tn = np.stack([np.cos(theta), np.sin(theta)], -1)  # (B, i, 2)
     along = np.einsum("bic,bick->bik", tn, Ju)  # t·J
     tJ = tn[..., None] * along[:, :, None, :]
-    Z = np.sqrt(w)[None, :, None, None] * (np.sqrt(ZPAR) * tJ + np.sqrt(ZPERP) * (Ju - tJ))
+    Z = np.sqrt(w)[None, :, None, None] * (np.sqrt(zpar) * tJ + np.sqrt(zperp) * (Ju - tJ))
     Z = Z.reshape(B, -1, N)
-    M = np.matmul(Z.transpose(0, 2, 1), Z) + ZROT * np.einsum("i,bij,bik->bjk", w, T, T)
-    return 0.5 * np.linalg.slogdet(M)[1]
+    g = np.matmul(Z.transpose(0, 2, 1), Z) + ZROT * np.einsum("i,bij,bik->bjk", w, T, T)
+    return g, T
+
+
+def logmetric(theta, h, P, N):
+    """log √det(Jᵀ C J) on the manifold, coordinates x = θ_0..θ_{N-1} (:func:`metric_matrix`)."""
+    return 0.5 * np.linalg.slogdet(metric_matrix(theta, h, P, N)[0])[1]
 
 
 def run(N, samples, seed, metric=False, batch=4000):
