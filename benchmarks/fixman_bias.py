@@ -313,7 +313,7 @@ def main():
             parser.error("--frozen-rate needs --dt > 0")
         logdet, frozen = frozen_modes_logdet(N, args.dt, args.frozen_rate, logdet)
         batch = 250  # the dense metric: (batch, 2N+2, N) arrays
-        model = f"law, {frozen} modes of λΔt > {args.frozen_rate:g} frozen (Δt = {args.dt:g} s)"
+        model = f"{model}, {frozen} modes of λΔt > {args.frozen_rate:g} frozen (Δt = {args.dt:g} s)"
     if args.bands or args.angles or args.shear or args.frozen_rate is not None:
         which = "angle modes (bending energy)" if args.angles else "sine modes of y"
         print(f"N={N} iso={iso} S={S} τ={rg.TAU} pN, per band of {which}:")

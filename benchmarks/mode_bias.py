@@ -195,11 +195,12 @@ def main():
         gibbs = runs[0][2]
         z = np.arange(1, len(gibbs) + 1) * np.pi / L0
         rows = reweighted_bands([r[3:] for r in runs], L0 / 4 * z**2, gibbs)
-        print(
-            f"{len(runs)} runs × {args.steps} steps, {args.elements} elements, Δt = {args.dt:g} s"
-        )
+        drag = ", isotropic drag" if args.isotropic else ""
+        runs_text = f"{len(runs)} runs × {args.steps} steps, {args.elements} elements"
+        print(f"{runs_text}, Δt = {args.dt:g} s{drag}")
         head = " | ".join(f"reweighted, λΔt ≤ {x:g} (shift)" for x in args.reweight)
         print(f"| modes n | bias in band | {head} |")
+        print("|---|---:|" + "---:|" * len(args.reweight))
         for first, last, value, error, shift, shift_error in rows:
             cells = " | ".join(
                 f"{100 * v:+.2f} % ({100 * d:+.2f} ± {100 * e:.2f})"
