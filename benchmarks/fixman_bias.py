@@ -51,21 +51,18 @@ sys.path.insert(0, str(Path(__file__).parent))
 import rigid_chain_gibbs as rg  # noqa: E402
 
 
-def logdetZ(theta, h, P, N, zpar, zperp):
-    """ln det Z of the inextensibility block, per sample of nodal angles theta (B, N+1).
+def nodal_mobility(theta, h, N, zpar, zperp):
+    """q(i, a, b) = a · M_i · b, the translational mobility of node i (batch of theta).
 
-    Z_ee' = Σ_i ∇_i Γ1_e · M_i ∇_i Γ1_e' with ∇_i Γ1_e = ±t1_e at the element's two nodes
-    and the nodal mobility M_i = (t t / ζ_∥ + (I − t t) / ζ_⊥) / w_i (t the nodal tangent,
-    w_i the trapezoidal weight); node 0 is pinned (no mobility), node N is a roller (x only).
+    M_i = (t t / ζ_∥ + (I − t t) / ζ_⊥) / w_i, t the nodal tangent (cos θ_i, sin θ_i),
+    w_i the trapezoidal weight; node 0 is pinned (no mobility), node N a roller (x only:
+    e_x e_x / (e_x · C_N e_x)).
     """
-    phi = theta @ P.T
-    t1 = np.stack([np.cos(phi), np.sin(phi)], -1)  # element tangents (B, e, 2)
     tn = np.stack([np.cos(theta), np.sin(theta)], -1)  # nodal tangents (B, i, 2)
     w = np.full(N + 1, h)
     w[0] = w[-1] = h / 2
 
     def q(i, a, b):
-        """a · M_i · b at node i."""
         if i == 0:
             return 0.0
         if i == N:  # only x free: M = e_x e_x / (ζ_xx w)
@@ -75,6 +72,20 @@ def logdetZ(theta, h, P, N, zpar, zperp):
         cb = np.einsum("bc,bc->b", tn[:, i], b)
         dot = np.einsum("bc,bc->b", a, b)
         return (ca * cb / zpar + (dot - ca * cb) / zperp) / w[i]
+
+    return q
+
+
+def logdetZ(theta, h, P, N, zpar, zperp):
+    """ln det Z of the inextensibility block, per sample of nodal angles theta (B, N+1).
+
+    Z_ee' = Σ_i ∇_i Γ1_e · M_i ∇_i Γ1_e' with ∇_i Γ1_e = ±t1_e at the element's two nodes
+    and the nodal mobility M_i = (t t / ζ_∥ + (I − t t) / ζ_⊥) / w_i (t the nodal tangent,
+    w_i the trapezoidal weight); node 0 is pinned (no mobility), node N is a roller (x only).
+    """
+    phi = theta @ P.T
+    t1 = np.stack([np.cos(phi), np.sin(phi)], -1)  # element tangents (B, e, 2)
+    q = nodal_mobility(theta, h, N, zpar, zperp)
 
     # tridiagonal: diagonal d_e = q(e, t_e, t_e) + q(e+1, t_e, t_e), off-diagonal between
     # elements e-1 and e (shared node e) o_e = -q(e, t_{e-1}, t_e); det by LU pivots
@@ -94,31 +105,34 @@ def logdetZ_with_shear(theta, h, P, N, zpar, zperp):
     """ln det of the whole constraint Gram matrix, the rows (Γ1_e, Γ2_e) of every element.
 
     Z = ∇Γ M ∇Γᵀ over the nodal (u, θ) with M the translational mobility of
-    :func:`logdetZ` and the rotational 1/(ζ_r w_i); on the manifold ∇Γ1_e = ±t1_e/h,
+    :func:`nodal_mobility` and the rotational 1/(ζ_r w_i); on the manifold ∇Γ1_e = ±t1_e/h,
     ∇Γ2_e = ±t2_e/h on the translations and −½ on the rotations of the element's two
     nodes. Block tridiagonal in 2×2 blocks, determinant by block LU. It checks that
     dropping the shear block (as :func:`logdetZ` does) changes nothing.
     """
     B = theta.shape[0]
     phi = theta @ P.T
-    t1 = np.stack([np.cos(phi), np.sin(phi)], -1)
-    G = np.stack([t1, np.stack([-t1[..., 1], t1[..., 0]], -1)], -2)  # rows t1_e, t2_e
-    tn = np.stack([np.cos(theta), np.sin(theta)], -1)
+    t1 = np.stack([np.cos(phi), np.sin(phi)], -1)  # element tangents t1_e, t2_e
+    t2 = np.stack([-t1[..., 1], t1[..., 0]], -1)
+    q = nodal_mobility(theta, h, N, zpar, zperp)
     w = np.full(N + 1, h)
     w[0] = w[-1] = h / 2
-    tt = np.einsum("bic,bid->bicd", tn, tn)
-    M = (tt / zpar + (np.eye(2) - tt) / zperp) / w[None, :, None, None]
-    M[:, 0] = 0.0  # pinned
-    M[:, N] = 0.0  # roller: x only
-    M[:, N, 0, 0] = 1.0 / ((zpar * tn[:, N, 0] ** 2 + zperp * tn[:, N, 1] ** 2) * w[N])
-    rotation = 1.0 / (rg.ZROT * w)
+    rotation = 1.0 / (rg.ZROT * w)  # of every node: the ends rotate freely
+
+    def block(i, e, f):
+        """[[t1_e·M_i·t1_f, t1_e·M_i·t2_f], [t2_e·M_i·t1_f, t2_e·M_i·t2_f]] (B, 2, 2)."""
+        rows = [
+            [q(i, a, b) * np.ones(B) for b in (t1[:, f], t2[:, f])] for a in (t1[:, e], t2[:, e])
+        ]
+        return np.stack([np.stack(r, -1) for r in rows], -2)
+
     logdet = np.zeros(B)
     pivot = None
     for e in range(N):
-        d = G[:, e] @ (M[:, e] + M[:, e + 1]) @ np.swapaxes(G[:, e], -1, -2) / h**2
+        d = (block(e, e, e) + block(e + 1, e, e)) / h**2
         d[:, 1, 1] += 0.25 * (rotation[e] + rotation[e + 1])
         if pivot is not None:  # block (e, e−1), through their shared node e
-            lower = -(G[:, e] @ M[:, e] @ np.swapaxes(G[:, e - 1], -1, -2)) / h**2
+            lower = -block(e, e, e - 1) / h**2
             lower[:, 1, 1] += 0.25 * rotation[e]
             d = d - lower @ np.linalg.solve(pivot, np.swapaxes(lower, -1, -2))
         pivot = d

@@ -33,6 +33,7 @@ from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import sine_mode_functionals
 from fenics_filament.io.scene import drag_coefficients, scene_from_mapping
 from fenics_filament.theory import thermal
+from fenics_filament.theory.strong_tension import mode_stiffness
 
 L0, TAU = 20.0, 1.0
 BANDS = ((1, 2), (3, 7), (8, 20), (21, 60), (61, 150), (151, 300), (301, None))
@@ -53,10 +54,20 @@ def scene_for(elements: int, dt: float, steps: int, isotropic: bool = False):
     return scene_from_mapping(table)
 
 
+def mode_rates(elements: int, bending_stiffness: float, zeta_perp: float) -> np.ndarray:
+    """Continuum relaxation rates λ_n = (κ z_n⁴ + τ z_n²)/ζ_⊥ of the sine modes n = 1 … N."""
+    z = np.arange(1, elements + 1) * np.pi / L0
+    return mode_stiffness(z, bending_stiffness, TAU) / zeta_perp
+
+
+def quadratic_weights(count: int) -> np.ndarray:
+    """(L0/4) z_n², n = 1 … count: ⟨ΔL⟩ to second order is Σ (L0/4) z_n² ⟨a_n²⟩."""
+    return L0 / 4 * (np.arange(1, count + 1) * np.pi / L0) ** 2
+
+
 def slow_metric_bases(elements: int, dt: float, rate_limits, bending_stiffness, zeta_perp):
     """Per limit X, the normalised cosine modes n = 0 … n_X of the nodal θ, λ_n Δt ≤ X."""
-    z = np.arange(1, elements + 1) * np.pi / L0
-    rate = (bending_stiffness * z**4 + TAU * z**2) / zeta_perp
+    rate = mode_rates(elements, bending_stiffness, zeta_perp)
     nodes = np.arange(elements + 1)
     bases = []
     for limit in rate_limits:
@@ -193,8 +204,7 @@ def main():
     runs = [mode_variances(scene, seed, args.burn, args.reweight) for seed in args.seeds]
     if args.reweight:
         gibbs = runs[0][2]
-        z = np.arange(1, len(gibbs) + 1) * np.pi / L0
-        rows = reweighted_bands([r[3:] for r in runs], L0 / 4 * z**2, gibbs)
+        rows = reweighted_bands([r[3:] for r in runs], quadratic_weights(len(gibbs)), gibbs)
         drag = ", isotropic drag" if args.isotropic else ""
         runs_text = f"{len(runs)} runs × {args.steps} steps, {args.elements} elements"
         print(f"{runs_text}, Δt = {args.dt:g} s{drag}")
@@ -216,13 +226,11 @@ def main():
     means = np.mean([r[0] for r in runs], axis=0)
     errors = np.sqrt(np.sum([r[1] ** 2 for r in runs], axis=0)) / len(runs)
     gibbs = runs[0][2]
-    n = np.arange(1, len(gibbs) + 1)
-    z = n * np.pi / L0
-    weight = L0 / 4 * z**2
+    weight = quadratic_weights(len(gibbs))
     total = np.sum(weight * gibbs)
     f = scene.filament
     zeta_perp = drag_coefficients(scene.drag, scene.environment, f)[1]
-    rate = (f.bending_stiffness * z**4 + TAU * z**2) / zeta_perp
+    rate = mode_rates(len(gibbs), f.bending_stiffness, zeta_perp)
     drag = ", isotropic drag" if args.isotropic else ""
     runs_text = f"{len(runs)} runs × {args.steps} steps, {args.elements} elements"
     print(f"{runs_text}, Δt = {args.dt:g} s{drag}")
