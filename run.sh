@@ -31,7 +31,10 @@ setup() {
     "$py" -m venv .venv
   fi
   .venv/bin/python -m pip install --quiet --upgrade pip
-  .venv/bin/python -m pip install --quiet -e '.[test]'
+  # setuptools' editable install of this layout (forms/ mapped to fenics_filament.forms)
+  # uses an import finder and says so in an information-only warning block; filter
+  # exactly that message (pip passes PYTHONWARNINGS on to the build backend).
+  PYTHONWARNINGS="ignore:Editable installation" .venv/bin/python -m pip install --quiet -e '.[test]'
   echo "$want" > "$stamp"
 }
 
