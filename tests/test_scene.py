@@ -83,9 +83,9 @@ def test_defaults_are_the_papers_filament():
 
 
 def readme_scene() -> str:
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "scene.md").read_text()
     blocks = re.findall(r"```toml\n(.*?)```", text, flags=re.S)
-    assert blocks, "README.md has no ```toml scene example"
+    assert blocks, "docs/scene.md has no ```toml scene example"
     return blocks[0]
 
 
@@ -105,7 +105,7 @@ def test_readme_example_scene_is_valid(tmp_path):
 
 
 def test_every_readme_scene_block_is_valid():
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "scene.md").read_text()
     blocks = re.findall(r"```toml\n(.*?)```", text, flags=re.S)
     assert len(blocks) >= 2
     for block in blocks:

@@ -1,6 +1,6 @@
 """Scene files: what to simulate, as a validated, immutable value.
 
-A scene is a TOML file (format documented in README.md, "Scene files").
+A scene is a TOML file (format documented in docs/scene.md).
 :func:`load_scene` reads one, :func:`scene_from_mapping` validates a parsed
 table. Every problem (an unknown key, a wrong type, a non-physical value) is
 reported as a :class:`~fenics_filament.errors.SceneError` whose message
