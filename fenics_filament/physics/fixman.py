@@ -41,7 +41,7 @@ O(elements), no Python loop.
 Not a default of any scheme: evaluated at the start of a step the moments remove
 about 40 % of the measured bias at Δt ≤ 0.01 s, at the end of the step they
 over-correct at every Δt (docs/dynamics.md, "A Fixman potential, measured";
-``benchmarks/fixman_correction.py``). ``OverdampedStepper(fixman=True)`` adds them.
+``research/fixman_correction.py``). ``OverdampedStepper(fixman=True)`` adds them.
 """
 
 from __future__ import annotations

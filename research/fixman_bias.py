@@ -13,7 +13,7 @@ dominated by the constant rotational mobility 1/ζ_r and dropped; the Γ1
 (inextensibility) block is the bead-rod one, tridiagonal in the elements with entries
 t1_e · M_i · t1_{e'} (M_i the nodal mobility), so ln det Z is O(N) per sample.
 
-**Model and sampling.** The rigid-element chain of benchmarks/rigid_chain_gibbs.py
+**Model and sampling.** The rigid-element chain of research/rigid_chain_gibbs.py
 (imported from this folder): pinned–roller, nodal angles θ_i, exact constraint
 Σ h sin φ_e = 0, flat measure dθ, sampled by self-normalised importance sampling from
 its harmonic law. The projected law is the same weights times √det Z (relative to the
@@ -25,20 +25,23 @@ sample, error from 40 batch means.
 τ = 1 pN, kT = 4.0453e-3 pN µm (293 K), L = 20 µm, ζ_∥ = 2πη, ζ_⊥ = 4πη
 (η = 1e-3 pN s/µm²); ``iso`` puts ζ_∥ = ζ_⊥ (a Gibbs law would not change, this one does).
 
-**Run.** ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/fixman_bias.py 50 200000
+**Run.** ``OPENBLAS_NUM_THREADS=1 .venv/bin/python research/fixman_bias.py 50 200000
 [iso]`` (elements, samples; drawn in whole batches of 2000). One line: exact Gibbs /
 harmonic − 1, projected (Fixman) law / harmonic − 1 and the same for ⟨u_1²⟩ (sine
 mode 1). Prototype values: +0.068 % and +2.09 % at 50 elements (isotropic: +3.10 %),
 +1.36 % ± 0.06 % at 400.
 
-**Options.** ``--bands``: per band of sine modes (docs/dynamics.md). ``--shear``: the
+**Options.** ``--bands``: per band of sine modes
+(docs/notes/2026-12-frozen-constraint-study.md). ``--shear``: the
 whole Gram matrix of the (Γ1, Γ2) rows with the rotational mobility, which changes no
 band by more than 0.03 %. ``--frozen-rate X --dt Δt``: the model of a finite step,
-which also freezes the bending modes with λΔt > X (docs/dynamics.md, "What a finite
-step does to the law"; dense metric, about 6 min per 2000 samples at 400 elements).
+which also freezes the bending modes with λΔt > X
+(docs/notes/2026-12-frozen-constraint-study.md, "What a finite step does to the law";
+dense metric, about 6 min per 2000 samples at 400 elements).
 
-Context: docs/dynamics.md, "Implicit Euler with Gibbs noise", paragraph "Where it is not
-exact" (the few-% deviation of implicit_euler_gibbs on the nonlinear beam).
+Context: docs/dynamics.md, "Where it is not exact" (the few-% deviation of
+implicit_euler_gibbs on the nonlinear beam); the measurements:
+docs/notes/2026-12-frozen-constraint-study.md.
 """
 
 import argparse
@@ -228,7 +231,8 @@ def run(N, S, seed=1, iso=False, batch=2000):
     return (g / harm, ge / harm), (p / harm, pe / harm), (u / u1h, ue / u1h)
 
 
-#: Bands of sine modes of benchmarks/mode_bias.py (the table of docs/dynamics.md).
+#: Bands of sine modes of research/mode_bias.py (the tables of
+#: docs/notes/2026-12-frozen-constraint-study.md).
 BANDS = ((1, 2), (3, 7), (8, 20), (21, 60), (61, 150), (151, 300), (301, None))
 
 
@@ -237,7 +241,7 @@ def run_bands(N, S, seed=1, iso=False, batch=2000, angles=False, logdet=logdetZ)
     and projected (Fixman) law / exact Gibbs − 1.
 
     The first is what the nonlinearity itself does to the modes of y = ∫ sin φ (the
-    dynamics, measured against the harmonic reference by ``benchmarks/mode_bias.py``,
+    dynamics, measured against the harmonic reference by ``research/mode_bias.py``,
     should show it); the second the Δt → 0 prediction of the frozen-constraint bias.
     Rows (first, last, share, gibbs, gibbs error, fixman, fixman error), errors from
     the spread of the batch ratios. ``angles``: instead, the bending energies

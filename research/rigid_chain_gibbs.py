@@ -20,21 +20,22 @@ constraint). Self-normalised importance sampling, ESS/S ≈ 1.
 With ``metric`` it also weights the same samples by the 'projected' law exp(−U/kT) dσ_C:
 the surface measure √det(Jᵀ C J) of the drag metric C on the inextensible manifold, the
 stationary law of a C-projected Brownian scheme whose axial/shear modes are frozen (the
-Fixman bias; benchmarks/fixman_bias.py computes the same with the O(N) √det Z form).
+Fixman bias; research/fixman_bias.py computes the same with the O(N) √det Z form).
 
 **Parameters** (the paper's filament, the defaults of fenics_filament/io/scene.py):
 EI = 0.0559 pN µm², τ = 1 pN, kT = 4.0453e-3 pN µm (293 K), L = 20 µm;
 drag ζ_∥ = 2πη, ζ_⊥ = 4πη [pN s/µm²], ζ_r = 4πη r² = 7.6e-8 pN s (η = 1e-3 pN s/µm²,
 r² = A/π, A = 1.9e-5 µm²). ΔL is the thermal part (the static state is straight).
 
-**Run.** ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/rigid_chain_gibbs.py 50 400000
+**Run.** ``OPENBLAS_NUM_THREADS=1 .venv/bin/python research/rigid_chain_gibbs.py 50 400000
 [metric]`` (elements, samples; samples are drawn in whole batches of min(4000, S/50)). It
 prints the harmonic ⟨ΔL_T⟩ (sample mean), the exact Gibbs ⟨ΔL_T⟩ and exact/harmonic − 1
 (prototype: +0.068 % ± 0.002 % at 50 elements), the ESS, ⟨u_1²⟩ (sine mode 1) against
 harmonic, and with ``metric`` the same for the projected law (+2.11 % at 50 elements).
 
-Context: docs/dynamics.md, "Implicit Euler with Gibbs noise", paragraph "Where it is not
-exact" (the few-% deviation of implicit_euler_gibbs on the nonlinear beam).
+Context: docs/dynamics.md, "Where it is not exact" (the few-% deviation of
+implicit_euler_gibbs on the nonlinear beam); the measurements:
+docs/notes/2026-12-frozen-constraint-study.md.
 """
 
 import argparse

@@ -1,6 +1,6 @@
-"""Which sine modes carry implicit_euler_gibbs's stationary bias? (docs/dynamics.md)
+"""Which sine modes carry implicit_euler_gibbs's stationary bias? (docs/notes/, 2026-12)
 
-    OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/mode_bias.py \\
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python research/mode_bias.py \\
         --dt 0.01 --seeds 1 2 3 4 --steps 20000
 
 The main job's filament (L0 = 20 µm, τ = 1 pN, 293 K, pinned–roller), one filament
@@ -14,10 +14,10 @@ ends (continuum rates (κz⁴ + τz²)/ζ⊥). The seeds run one after the other
 several processes with different ``--seeds`` and ``--save``/``--load`` to use more
 cores.
 
-``--reweight X [X ...]`` (measurement of a model, docs/dynamics.md, "What a finite step
-does to the law"): each step past the burn-in is also weighted by 1/√det G_slow(θ),
-G_slow the drag metric of the slow bending modes (the cosine modes of θ with
-λ_n Δt ≤ X, restricted to the roller constraint), relative to the static state;
+``--reweight X [X ...]`` (measurement of a model, docs/notes/2026-12-frozen-constraint-study.md,
+"What a finite step does to the law"): each step past the burn-in is also weighted by
+1/√det G_slow(θ), G_slow the drag metric of the slow bending modes (the cosine modes of
+θ with λ_n Δt ≤ X, restricted to the roller constraint), relative to the static state;
 printed per band beside the plain bias, with the paired shift and its error from
 block means (10 blocks per seed).
 """

@@ -1,6 +1,6 @@
 """Does a Fixman potential remove the frozen-constraint bias of implicit_euler_gibbs?
 
-    OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/fixman_correction.py \\
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python research/fixman_correction.py \\
         --elements 50 --filaments 10 --dt 0.01 --steps 6000 --burn 500
 
 The paper's filament (L0 = 20 µm, τ = 1 pN, 293 K, pinned–roller) with ``elements``
@@ -18,7 +18,8 @@ three runs with the same noise (seed 11):
 One line per run: ⟨ΔL⟩ against the chain's (harmonic) Gibbs value, the error from
 the spread of the filament means, Newton iterations per step. The runs share
 their noise, so the differences between the three lines are far better
-determined than each line. Results: docs/dynamics.md, "The frozen constraints".
+determined than each line. Results: docs/notes/2026-12-frozen-constraint-study.md,
+"A Fixman potential, measured".
 """
 
 import argparse

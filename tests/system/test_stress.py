@@ -1,5 +1,5 @@
 """Numerical stability under stress: the guards that stop a run cleanly, and the quick
-stress table (``benchmarks/stress.py --quick``; the full table is docs/stress.md).
+stress table (``tests/system/stress.py --quick``; the full table is docs/stress.md).
 
 The step-size guard of the exact schemes is tested in tests/test_scene.py, the
 rotation limit of Newton in tests/test_dynamics_relax.py.
@@ -20,7 +20,7 @@ from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.overdamped import StepStatistics
 from fenics_filament.physics.trajectory import Snapshot
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_a_full_disk_keeps_the_previous_checkpoint(tmp_path, monkeypatch):
@@ -62,13 +62,19 @@ def test_a_full_disk_is_one_line_naming_resume(monkeypatch, capsys, code):
 
 
 def test_quick_stress_table(tmp_path):
-    """``benchmarks/stress.py --quick``: Δt = 1 s, 100× room temperature under both
+    """``tests/system/stress.py --quick``: Δt = 1 s, 100× room temperature under both
     schemes (refused with the guard's message / run by implicit Euler), 10 elements, and
     the T = 0 release of a rolled-up filament with its energy balance — every row as
     expected, with the invariants it checks."""
     rows_file = tmp_path / "rows.json"
     done = subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / "stress.py"), "--quick", "--json", rows_file],
+        [
+            sys.executable,
+            str(ROOT / "tests" / "system" / "stress.py"),
+            "--quick",
+            "--json",
+            rows_file,
+        ],
         capture_output=True,
         text=True,
         timeout=600,

@@ -24,11 +24,11 @@ Invariants, wherever they apply:
 
 Run (from the repository root)::
 
-    .venv/bin/python benchmarks/stress.py                    # the whole table, ~15 min
-    .venv/bin/mpirun -n 2 .venv/bin/python benchmarks/stress.py   # dealt to 2 ranks: ~10 min
-    .venv/bin/python benchmarks/stress.py --quick            # 5 cases, < 1 min (the default suite)
-    .venv/bin/python benchmarks/stress.py --only temperature # one group
-    .venv/bin/python benchmarks/stress.py --markdown docs/stress.md   # rewrite the table there
+    .venv/bin/python tests/system/stress.py                    # the whole table, ~15 min
+    .venv/bin/mpirun -n 2 .venv/bin/python tests/system/stress.py   # dealt to 2 ranks: ~10 min
+    .venv/bin/python tests/system/stress.py --quick      # 5 cases, < 1 min (the default suite)
+    .venv/bin/python tests/system/stress.py --only temperature # one group
+    .venv/bin/python tests/system/stress.py --markdown docs/stress.md   # rewrite the table there
 
 ``--out DIR`` keeps every run's folder (default: a temporary folder, removed);
 ``--json FILE`` writes the rows. Exit code 1 if a row marked as expected to
@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CLI = [sys.executable, "-m", "fenics_filament.cli"]
 ROOM = 293.0
 SCHEMES = ("implicit_euler_gibbs", "implicit_euler")
@@ -919,7 +919,7 @@ def main(argv=None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1, default=str))
     if args.markdown:
-        command = "benchmarks/stress.py" + (" --quick" if args.quick else "")
+        command = "tests/system/stress.py" + (" --quick" if args.quick else "")
         if size > 1:
             command = f"mpirun -n {size} python {command}"
         write_markdown(Path(args.markdown), table, command, total)
