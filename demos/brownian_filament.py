@@ -4,11 +4,14 @@
 # left end, on a roller at the right end where the tension τ pulls; drag along
 # and across the tangent and about the cross-section, thermal forces from a
 # Wiener process with the covariance the fluctuation-dissipation theorem ties to
-# the assembled drag (docs/dynamics.md). Each time step is implicit Euler solved
-# by Newton (PETSc SNES). The excess length ΔL = −u_x(L0) is recorded per
-# filament; its mean after a burn-in is compared with the exact implicit-Euler
-# statistics of the linearised FE chain and with the continuum equipartition
-# result ΔL_T = Σ_n k_BT / (2(κ z_n² + τ)).
+# the assembled drag (docs/dynamics.md). Each time step is one Newton solve
+# (PETSc SNES) of the default scheme ``implicit_euler_gibbs``: implicit Euler
+# with extra thermal loads that make it Gibbs on the soft modes, to their
+# hard-energy fraction, about the linearised state (Eqs. D14, D15). The excess
+# length ΔL = −u_x(L0) is recorded per filament; its mean after a burn-in is
+# compared with the exact stationary mean of that scheme on the linearised FE
+# chain (``chain_scheme``) and with the continuum equipartition result
+# ΔL_T = Σ_n k_BT / (2(κ z_n² + τ)).
 #
 # Small by default (a 5 µm filament, 50 elements, 2 systems of 2 filaments):
 #

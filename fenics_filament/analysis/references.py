@@ -34,15 +34,17 @@ def deviation(measured: float, reference: float, error: float) -> float:
     return (measured - reference) / error if error > 0 else float("nan")
 
 
-#: What the linearised chain cannot show: implicit_euler_gibbs's frozen-constraint
-#: (Fixman) bias on the nonlinear beam, measured (docs/dynamics.md, "Where it is not
-#: exact"); printed beside the deviation so that it is not read as a failed run.
-FROZEN_CONSTRAINT_BIAS = (
-    "implicit_euler_gibbs on the nonlinear beam samples <dL> high by the frozen-constraint "
-    "(Fixman) bias, measured +1.3 % at 400 elements and dt = 0.01 s (the main job: about "
-    "+4 stderr_thermal), +1.1..+1.8 % at 50 elements, falling to +0.1..+0.6 % at "
-    "dt >= 0.1 s and rising to about +2.3 % at dt = 0.001 s (docs/dynamics.md, "
-    "'Where it is not exact')"
+#: What the linearised chain cannot show: implicit_euler_gibbs's frozen-mode metric
+#: effect on the nonlinear beam, measured per band of sine modes (docs/dynamics.md,
+#: "Where it is not exact"); printed beside the deviation so that it is not read as a
+#: failed run.
+FROZEN_MODE_METRIC_EFFECT = (
+    "implicit_euler_gibbs on the nonlinear beam samples <dL> high by a frozen-mode metric "
+    "effect (the modes a step freezes or answers statically act as constraints on the "
+    "modes it resolves): at 400 elements and dt = 0.01 s, against the exact law, sine "
+    "modes n = 8-20 +2.9 %, n = 21-60 +1.2 %, n > 60 none; +1.3 % in all (the main job: "
+    "about +4 stderr_thermal); within about 0.5 % at dt >= 0.1 s, about +2.3 % at "
+    "dt = 0.001 s (docs/dynamics.md, 'Where it is not exact')"
 )
 
 
@@ -52,14 +54,21 @@ def thermal_reference(scene) -> dict | None:
     For filaments with no potential, linearised about their static
     equilibrium (end loads only): ⟨ΔL⟩ per filament from
 
+    - ``chain_scheme``: the exact stationary mean of the scheme that runs
+      (``scene.time.scheme``) on the FE chain the stepper assembles — what the
+      run must match within its error bar: ``chain_gibbs`` for
+      ``implicit_euler_gibbs`` and ``midpoint`` (docs/dynamics.md, Eqs. (D13),
+      (D15)), ``chain_implicit_euler`` for ``implicit_euler``;
     - ``chain_implicit_euler``: the exact stationary mean of implicit Euler at
-      the scene's Δt for the FE chain the stepper assembles
-      (:func:`fenics_filament.theory.thermal.implicit_euler_mean_quadratic`),
-      what the run must match within its error bar;
+      the scene's Δt for that chain
+      (:func:`fenics_filament.theory.thermal.implicit_euler_mean_quadratic`);
     - ``chain_gibbs``: the same chain's Boltzmann mean (Δt → 0);
     - ``continuum``: equipartition, ΔL_T = Σ k_BT / (2(κ z_n² + τ))
       (:func:`fenics_filament.theory.thermal.thermal_excess_length`), for a
-      pinned–roller filament under a tension τ = ``scene.end_tension`` > 0.
+      pinned–roller filament under a tension τ = ``scene.end_tension`` > 0;
+    - ``known_bias`` (``implicit_euler_gibbs`` only): the frozen-mode metric
+      effect the linearised chain cannot show, in words
+      (:data:`FROZEN_MODE_METRIC_EFFECT`).
 
     Each includes the static ΔL (the axial stretch −τL0/EA). None for a scene
     with a potential or at T = 0. The linearised chain has a stationary
@@ -119,7 +128,7 @@ def thermal_reference(scene) -> dict | None:
         "finite-dt mean)",
     }
     if scheme == "implicit_euler_gibbs":
-        out["known_bias"] = FROZEN_CONSTRAINT_BIAS
+        out["known_bias"] = FROZEN_MODE_METRIC_EFFECT
     tau = scene.end_tension
     if left.type == "pinned" and tau is not None and tau > 0:
         out["continuum"] = static + thermal.thermal_excess_length(

@@ -565,12 +565,13 @@ def default_scene() -> Scene:
 #: The main job, run by ``fenics-filament run`` without a scene file: the
 #: paper's Brownian dynamics set-up (section VI) without a potential, short.
 #: Five of the paper's filaments (400 elements, Δt = 0.01 s, 293 K) under a
-#: tension τ = 1 pN; ⟨ΔL⟩ after burn-in is compared in summary.json with the
-#: exact implicit-Euler statistics of the same FE chain and with the
-#: continuum equipartition value. Newton's rtol = 1e-6 is matched to the
-#: noise (docs/benchmarks.md), and with the thermal step test
-#: (``solver.xtol_thermal``, docs/dynamics.md) the run takes 5.0 iterations per
-#: step instead of 5.8.
+#: tension τ = 1 pN, the default scheme ``implicit_euler_gibbs``; ⟨ΔL⟩ after
+#: burn-in is compared in summary.json with the exact stationary mean of that
+#: scheme on the same FE chain (``theory.chain_scheme``, the chain's Gibbs value),
+#: beside the known frozen-mode bias (``theory.known_bias``) and the continuum
+#: equipartition value. Newton's rtol = 1e-6 is matched to the noise
+#: (docs/benchmarks.md); the iterations the thermal step test
+#: (``solver.xtol_thermal``) saves: docs/throughput.md.
 MAIN_SCENE = {
     "filament": {"count": 5, "spacing": 10.0},
     "supports": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},

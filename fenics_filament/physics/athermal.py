@@ -50,7 +50,8 @@ class CoupledStaticSolver:
     tangent before any transverse load acts (solved once: the same straight,
     tensioned state for every realisation); (2) the potential, ramped by
     ``coupling.scale`` from 0 to 1, with the Hessian term in the Jacobian and
-    the coupling attached to the SNES (:func:`attach_coupling`).
+    the coupling's refresh before every residual and Jacobian
+    (:func:`fenics_filament.fe.problem.newton_problem`).
 
     Built once per rank and reused for every realisation (the forms compile
     once). ``history`` holds the SNES residual norms of the last solve, one
