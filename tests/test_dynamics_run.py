@@ -92,6 +92,8 @@ def test_interrupted_and_resumed_equals_uninterrupted(reference, tmp_path):
     assert _summary(out) == _summary(out1)
     assert not list((out / "checkpoint").glob("*.npz"))
     assert not (out / "incomplete.json").exists()
+    # A finished run leaves no empty checkpoint folder, resumed or not.
+    assert not (out / "checkpoint").exists() and not (out1 / "checkpoint").exists()
 
 
 #: Periodic checkpoints every 50 steps in the signal tests (runner.CHECKPOINT_EVERY_ENV).

@@ -244,6 +244,12 @@ def _make_output(out: Path) -> None:
     shutil.rmtree(out / PROGRESS_DIR, ignore_errors=True)
 
 
+def _remove_if_empty(folder: Path) -> None:
+    """Remove ``folder`` if it exists and holds nothing (a finished run's ``checkpoint/``)."""
+    if folder.is_dir() and not any(folder.iterdir()):
+        folder.rmdir()
+
+
 def run_scene(
     scene: Scene,
     out,
@@ -351,6 +357,7 @@ def run_scene(
     if comm.rank != 0:
         return None
     (out / "incomplete.json").unlink(missing_ok=True)
+    _remove_if_empty(out / "checkpoint")
     summary = {"scene": scene.to_dict(), **task.summarise(gathered)}
     if len(chosen) != task.systems:
         summary["slice"] = [chosen.start, chosen.stop]
