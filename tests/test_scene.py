@@ -71,6 +71,60 @@ def test_bad_scene_names_the_key(data, key):
     assert str(info.value).startswith(key), str(info.value)
 
 
+def _brownian(left: dict, right: dict, line_load=(0.0, 0.0)) -> dict:
+    return {
+        "filament": {"length": 2.0, "elements": 8, "line_load": list(line_load)},
+        "supports": {"left": left, "right": right},
+        "time": {"dt": 0.002, "steps": 10},
+    }
+
+
+@pytest.mark.parametrize(
+    "data, key, axis",
+    [
+        (
+            _brownian({"type": "free"}, {"type": "roller", "force": [1.0, 0.0]}),
+            "supports.right",
+            "x",
+        ),
+        (
+            _brownian({"type": "roller"}, {"type": "roller", "force": [-0.5, 0.0]}),
+            "supports.right",
+            "x",
+        ),
+        (
+            _brownian({"type": "free", "force": [0.3, 0.0]}, {"type": "roller"}),
+            "supports.left",
+            "x",
+        ),
+        (
+            _brownian({"type": "free"}, {"type": "free"}, line_load=(0.0, -0.1)),
+            "filament.line",
+            "y",
+        ),
+    ],
+)
+def test_a_net_load_along_a_free_translation_is_refused_by_name(data, key, axis):
+    """No support holds the filament along that axis: no static start state, refused
+    before anything is built (not after the start solve's Newton iterations)."""
+    with pytest.raises(SceneError) as info:
+        scene_from_mapping(data)
+    message = str(info.value)
+    assert message.startswith(key), message
+    assert f"net {axis}-load" in message and "rigid translation is free" in message
+
+
+def test_balanced_loads_and_a_fixed_end_are_accepted():
+    balanced = _brownian(
+        {"type": "free", "force": [-1.0, 0.0]}, {"type": "roller", "force": [1.0, 0.0]}
+    )
+    assert scene_from_mapping(balanced).supports.right.force == (1.0, 0.0)
+    held = _brownian({"type": "pinned"}, {"type": "roller", "force": [1.0, 0.0]})
+    assert scene_from_mapping(held).end_tension == 1.0
+    free_y = _brownian({"type": "free"}, {"type": "roller", "force": [0.0, 0.0]}, (0.0, -0.1))
+    assert scene_from_mapping(free_y).filament.line_load == (0.0, -0.1)  # the roller holds y
+
+
 def test_defaults_are_the_papers_filament():
     scene = default_scene()
     f = scene.filament

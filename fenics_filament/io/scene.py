@@ -441,6 +441,35 @@ def fixes_rigid_motion(left: Support, right: Support) -> bool:
     return right.type == "pinned" and left.type in ("pinned", "roller")
 
 
+def _check_free_translations(scene: Scene) -> None:
+    """Refuse a net dead load along a rigid translation that no support fixes.
+
+    A translation is an exact symmetry of the beam whatever its shape, so a net
+    force along one that both supports leave free (x: both ends roller or free; y:
+    both free) has no static equilibrium: the static start of a run could only fail
+    after its Newton iterations. Named by the load that carries the net force.
+    """
+    f, left, right = scene.filament, scene.supports.left, scene.supports.right
+    for axis, name in ((0, "x"), (1, "y")):
+        if left.constrained[axis] or right.constrained[axis]:
+            continue
+        loads = (
+            ("supports.right.force", right.force[axis]),
+            ("supports.left.force", left.force[axis]),
+            ("filament.line_load", f.line_load[axis] * f.length),
+        )
+        net = sum(value for _, value in loads)
+        if net != 0.0:
+            key = next(k for k, value in loads if value != 0.0)
+            raise SceneError(
+                key,
+                f"a net {name}-load of {net:g} pN with supports left={left.type}, "
+                f"right={right.type}: no support holds the filament along {name} (a rigid "
+                f"translation is free), so there is no static equilibrium to start from; "
+                f"balance the {name}-loads or fix u_{name} at one end (pinned or clamped)",
+            )
+
+
 #: Exact schemes: the largest rms tangent-angle change per step (rad,
 #: :func:`tangent_step` below) they are run at. Measured (docs/stress.md): Newton
 #: follows steps of 0.85 rad (1 µm filament at 100× room temperature, Δt = 10⁻⁴ s)
@@ -533,6 +562,7 @@ def _check_consistency(scene: Scene, tables: dict) -> None:
             f"(got left={scene.supports.left.type}, right={scene.supports.right.type}); "
             "use clamped, or pinned with pinned/roller, or add a [time] section",
         )
+    _check_free_translations(scene)
     _check_step_size(scene)
     if scene.potential is not None:
         f = scene.filament
