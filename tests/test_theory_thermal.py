@@ -183,3 +183,25 @@ def test_tangent_step_limits():
     buckled = tangent_angle_step_rms(L0, kappa, -2 * euler, kT, zeta, 1e12, n)
     k = kappa * z[1:] ** 2 - 2 * euler  # n = 1 is buckled, n ≥ 2 stable
     assert buckled**2 == pytest.approx(np.sum(2 * kT / (L0 * k)))
+
+
+@pytest.mark.parametrize("dt", [1e-2, 1e-16])
+def test_tangent_step_tail_beyond_the_exact_modes(dt):
+    """Past EXACT_TANGENT_MODES the sum's tail is an integral: the same value as the
+    term-by-term sum (to 1e-10; leaving the tail out would be off by > 1e-7 here), and
+    10¹² modes cost no memory (the memory guard, not this sum, refuses such a mesh)."""
+    from fenics_filament.theory.thermal import EXACT_TANGENT_MODES, tangent_angle_step_rms
+
+    L0, kappa, tau, kT, zeta = 20.0, 0.0559, 1.0, 0.004045, 0.0126
+    n = 4 * EXACT_TANGENT_MODES
+    z = np.pi * np.arange(1, n + 1) / L0
+    k = kappa * z**2 + tau
+    terms = 2 * kT * -np.expm1(-(z**2) * k / zeta * dt) / (L0 * k)
+    exact = np.sqrt(np.sum(terms))
+    assert tangent_angle_step_rms(L0, kappa, tau, kT, zeta, dt, n) == pytest.approx(
+        exact, rel=1e-10
+    )
+    truncated = np.sqrt(np.sum(terms[:EXACT_TANGENT_MODES]))
+    assert abs(truncated / exact - 1) > 1e-7  # the tail matters at this tolerance
+    huge = tangent_angle_step_rms(L0, kappa, tau, kT, zeta, dt, 10**12)
+    assert np.isfinite(huge) and huge > exact  # more modes turn the tangent more

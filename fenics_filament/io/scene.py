@@ -501,8 +501,8 @@ def brownian_solver(scene: Scene) -> Solver:
     ``solver.xtol`` is raised to ``solver.xtol_thermal`` × :func:`tangent_step` (the
     rms thermal turn of the tangent per step) at T > 0: Newton stops once its step
     is that small a fraction of the motion the noise makes, an error of the order
-    of its square (measured in docs/throughput.md: 5.2 → 4.4 iterations per step
-    at the main job's Δt for a ⟨ΔL⟩ change of 1.4e-4 of its error bar).
+    of its square (the iterations it saves and the ⟨ΔL⟩ change it costs:
+    docs/throughput.md, "The Newton step test").
     """
     params = scene.solver
     if scene.is_static or scene.environment.temperature <= 0 or params.xtol_thermal <= 0:

@@ -17,7 +17,7 @@ is ``T / (lambda (1 + lambda dt / 2))`` per mode.
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg, sparse
+from scipy import integrate, linalg, sparse
 from scipy.sparse import csgraph
 
 from .sums import mode_wavenumber
@@ -79,6 +79,12 @@ def thermal_excess_length_long(L0, kappa, tau, kT):
     return kT * L0 / (4 * np.sqrt(kappa * tau))
 
 
+#: Modes :func:`tangent_angle_step_rms` sums one by one; the tail of a longer sum is
+#: its Euler–Maclaurin integral (a mesh of 10¹² elements is refused by the memory
+#: guard, not by an array of one entry per mode).
+EXACT_TANGENT_MODES = 100_000
+
+
 def tangent_angle_step_rms(L0, kappa, tau, kT, zeta_perp, dt, n_max):
     r"""rms change of the tangent angle in one time step of the exact dynamics, rad.
 
@@ -95,14 +101,37 @@ def tangent_angle_step_rms(L0, kappa, tau, kT, zeta_perp, dt, n_max):
     Euler damps the fast modes and turns less). Modes with
     :math:`\kappa z_n^2 + \tau \le 0` (buckled under compression) have no
     thermal variance and are left out. ``n_max``: the modes the mesh carries
-    (its element count).
+    (its element count). The first :data:`EXACT_TANGENT_MODES` terms are summed
+    exactly; beyond, the smooth ~1/n² tail Σ_{n=a+1}^{b} f(n) is
+    ∫_{a+1}^{b} f dn + (f(a+1) + f(b))/2 (Euler–Maclaurin), in O(1) memory.
     """
-    z = mode_wavenumber(np.arange(1, int(n_max) + 1), L0)
+    n_max = int(n_max)
+    z = mode_wavenumber(np.arange(1, min(n_max, EXACT_TANGENT_MODES) + 1), L0)
     k = kappa * z**2 + tau
     stable = k > 0
     z, k = z[stable], k[stable]
     rate = z**2 * k / zeta_perp
-    return float(np.sqrt(np.sum(2.0 * kT * -np.expm1(-rate * dt) / (L0 * k))))
+    total = np.sum(2.0 * kT * -np.expm1(-rate * dt) / (L0 * k))
+    if n_max > EXACT_TANGENT_MODES:
+        total += _tangent_step_tail(L0, kappa, tau, kT, zeta_perp, dt, n_max)
+    return float(np.sqrt(total))
+
+
+def _tangent_step_tail(L0, kappa, tau, kT, zeta_perp, dt, n_max):
+    """Σ of the terms of :func:`tangent_angle_step_rms` for n = EXACT_TANGENT_MODES + 1 … n_max."""
+
+    def term(n):
+        z = np.pi * n / L0
+        k = kappa * z**2 + tau
+        if k <= 0:
+            return 0.0
+        return 2.0 * kT * -np.expm1(-(z**2) * k / zeta_perp * dt) / (L0 * k)
+
+    a, b = EXACT_TANGENT_MODES + 1, n_max
+    integral, _ = integrate.quad(
+        lambda t: term(np.exp(t)) * np.exp(t), np.log(a), np.log(b), epsrel=1e-12, limit=200
+    )
+    return integral + 0.5 * (term(a) + term(b))
 
 
 def chain_gibbs_covariance(K, kT):

@@ -123,6 +123,17 @@ def test_memory_guard_refuses_a_huge_scene_and_check_estimates_it(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_memory_guard_refuses_a_brownian_scene_of_a_trillion_elements(tmp_path):
+    """The scene's checks before the guard (the step-size guard's mode sum) allocate
+    nothing per element: the guard refuses it by name, no MemoryError."""
+    scene = SCENE.replace("elements = 20", "elements = 1000000000000")
+    (tmp_path / "huge.toml").write_text(scene + "\n[time]\ndt = 0.01\nsteps = 10\n")
+    run = run_cli(["run", "huge.toml", "--out", "out"], tmp_path)
+    _one_line_error(run, "memory: the scene needs ≈", "filament.elements")
+    assert "MemoryError" not in run.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_help_is_plain_text():
     for args in (["--help"], ["run", "--help"], ["merge", "--help"]):
         text = run_cli(args, ".").stdout
