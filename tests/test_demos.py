@@ -13,6 +13,7 @@ BIN = Path(sys.executable).parent
 # demo script -> extra arguments that keep it small
 DEMOS = {
     "athermal_ensemble.py": ["--systems", "4"],
+    "beam_from_pieces.py": ["--elements", "40"],
     "brownian_filament.py": [],
     "elastica.py": ["--elements", "40"],
     "excess_length_vs_tension.py": [
@@ -126,3 +127,24 @@ def test_long_modes_are_pinned_short_modes_free(tmp_path):
     assert abs(sums.mean() - theory[free].sum()) < 4 * sums_se, E[free] / theory[free]
     assert np.all(E[:2] - np.array(r["E_thermal"])[:2] > 4 * se[:2])
     assert abs(r["G"][0] - r["G_theory"][0]) < 4 * r["G_stderr"][0]
+
+
+def test_beam_from_pieces_is_the_exact_arc_and_the_library_state(tmp_path):
+    """demos/beam_from_pieces.py: the hand-built DOLFINx problem rolls the cantilever to
+    θ(L) = ML/EI (to 1e-6), its nodes converge to the exact arc as h² (40 → 80 elements:
+    a ratio 4 within 10 %), and its state is the library's solve_static state to
+    Newton's tolerance (1e-6 in µm and rad)."""
+    sys.path.insert(0, str(ROOT / "demos"))
+    try:
+        import beam_from_pieces as demo
+    finally:
+        sys.path.pop(0)
+    coarse, fine = (
+        demo.main(["--elements", str(n), "--out", str(tmp_path / str(n))]) for n in (40, 80)
+    )
+    assert [r["turns"] for r in coarse] == list(demo.TURNS)
+    for c, f in zip(coarse, fine, strict=True):
+        for r in (c, f):
+            assert r["end_rotation"] == pytest.approx(r["end_rotation_exact"], rel=1e-6)
+            assert r["library_difference"] < 1e-6
+        assert c["max_node_error"] / f["max_node_error"] == pytest.approx(4.0, rel=0.1)
