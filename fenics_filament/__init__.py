@@ -1,3 +1,54 @@
-"""fenics-filament: Brownian dynamics of semiflexible filaments in quenched random potentials."""
+"""fenics-filament: Brownian dynamics of semiflexible filaments in quenched random potentials.
+
+The public API, each name importable from here:
+
+- :func:`load_scene`, :func:`scene_from_mapping`, :func:`main_scene`: a scene
+  (a TOML file, a mapping, the built-in main job), validated and frozen
+  (docs/scene.md);
+- :func:`run_scene`: run a scene into a folder, as ``fenics-filament run`` does
+  (docs/output.md);
+- :class:`FilamentSystem`: the filaments' mesh, P1 (u_x, u_y, θ) space, supports
+  and form pieces; :func:`solve_static`: its static equilibrium;
+- :func:`brownian_stepper`: the Brownian stepper a run of a scene steps with;
+- :func:`sample_field`: realisation k of a scene's quenched potential.
+
+Importing the package imports neither dolfinx nor MPI: the scene functions and
+``fenics_filament.theory`` stay light. A name that needs dolfinx imports it on
+first use, after ``dolfinx_solver`` (which must precede dolfinx), here, once.
+The weak forms in pure UFL are :mod:`fenics_filament.forms` (the repository's
+top-level ``forms/`` folder; docs/architecture.md).
+"""
+
+import importlib
 
 __version__ = "0.1.0"
+
+#: Public name -> (module, attribute, needs dolfinx).
+_API = {
+    "load_scene": ("fenics_filament.io.scene", "load_scene", False),
+    "scene_from_mapping": ("fenics_filament.io.scene", "scene_from_mapping", False),
+    "main_scene": ("fenics_filament.io.scene", "main_scene", False),
+    "sample_field": ("fenics_filament.potentials", "sample_field", False),
+    "run_scene": ("fenics_filament.ensemble.runner", "run_scene", True),
+    "FilamentSystem": ("fenics_filament.fe.system", "FilamentSystem", True),
+    "solve_static": ("fenics_filament.physics.static", "solve_static", True),
+    "brownian_stepper": ("fenics_filament.ensemble.tasks", "brownian_stepper", True),
+}
+
+__all__ = sorted(_API)
+
+
+def __getattr__(name: str):
+    try:
+        module, attribute, needs_dolfinx = _API[name]
+    except KeyError:
+        raise AttributeError(f"module 'fenics_filament' has no attribute {name!r}") from None
+    if needs_dolfinx:
+        import dolfinx_solver  # noqa: F401  (orders MPI ahead of dolfinx's bindings)
+    value = getattr(importlib.import_module(module), attribute)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted([*globals(), *__all__])
