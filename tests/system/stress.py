@@ -642,7 +642,7 @@ def run_soak(case: Case, work: Path) -> dict:
         row["message"] = row["message"] or (
             f"⟨ΔL⟩ = {el['mean']:.5f} ± {el['stderr']:.5f} µm against the chain's Gibbs "
             f"{theory['chain_gibbs']:.5f} µm ({row['deviation']:+.1f} SE: the +1.3 % "
-            "frozen-constraint bias, docs/dynamics.md); peak RSS "
+            "frozen-mode metric effect, docs/dynamics.md); peak RSS "
             f"{rows[10_000]['rss']:.0f} MB (10⁴ steps), {big['rss']:.0f} MB (10⁵, resumed)"
         )
     row["invariants"]["finite"] = _finite_outputs(big["out"])

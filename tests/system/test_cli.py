@@ -151,4 +151,4 @@ def test_check_prints_the_references_of_a_thermal_scene(tmp_path):
     for text in ("chain_scheme =", "chain_gibbs =", "continuum =", "unresolved modes (n > 20)"):
         assert text in run.stderr, run.stderr
     assert "run: newton.xtol = " in run.stderr and "xtol_thermal 0.01" in run.stderr
-    assert "known_bias: implicit_euler_gibbs" in run.stderr  # the Fixman bias, said
+    assert "known_bias: implicit_euler_gibbs" in run.stderr  # the frozen-mode metric effect, said
