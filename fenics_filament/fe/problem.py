@@ -104,7 +104,10 @@ class OverdampedProblem:
     the per-element (moment, transverse force) DG0 loads of
     ``implicit_euler_gibbs`` (None otherwise), ``drag_form`` and
     ``elastic_form`` (elastic − external virtual work) for the linearisation
-    of the chain.
+    of the chain. ``step``: the step-constant affine part of the residual
+    (:class:`StepConstantPart`; ``problem`` solves the per-iteration part plus
+    it), or None on a distributed mesh (``problem`` then solves the whole
+    residual).
     """
 
     problem: object
@@ -115,6 +118,7 @@ class OverdampedProblem:
     elastic_form: ufl.Form
     stiffness_noise: tuple[fem.Function, fem.Function] | None = None
     noise_scale: fem.Constant | None = None
+    step: "StepConstantPart | None" = None
 
 
 def overdamped_problem(
@@ -144,6 +148,14 @@ def overdamped_problem(
     ``zeta`` = (ζ_∥, ζ_⊥, ζ_r) per unit length. The tangent is the drag's
     (exact: θ_n is data) plus the beam's (MIP or consistent, ``params.tangent``)
     plus the potential's Hessian term.
+
+    The residual is split (:class:`StepConstantPart`): drag, external and thermal
+    loads, affine in ``w``, are assembled once per solve; the SNES problem holds
+    the per-iteration part (internal work, soft-stiffness loads, potential) and
+    its callbacks add the constant part. Each part is its own form, so each
+    keeps its own quadrature rule: in one form with the internal work, the
+    rotational drag's nodal rule is replaced by the one-point rule (measured:
+    the θ rows then equal the midpoint-rule drag to 1e-14).
     """
     msh, W = system.mesh, system.W
 
@@ -164,23 +176,25 @@ def overdamped_problem(
     )  # fmt: skip
     midpoint = scheme == "midpoint"
     if midpoint:
-        elastic = overdamped.split_midpoint_internal_work(
+        internal = overdamped.split_midpoint_internal_work(
             u, theta, u_n, theta_n, v, eta, system.t0, system.EA, system.GAs, system.EI,
             system.dx_reduced,
         )  # fmt: skip
     else:
-        elastic = system.elastic_residual()
+        internal = system.elastic_residual()
     external = system.external_work()
-    if external is not None:
-        elastic = elastic - external
-    F = drag + elastic
+    elastic = internal if external is None else internal - external
+    # The step-constant affine part: drag (affine in w: θ_n is data), external and
+    # thermal loads (independent of w); the rest is re-assembled every iteration.
+    step_residual = drag if external is None else drag - external
+    iteration_residual = internal
     load = stiffness = noise_tangent = None
     # Scales the thermal loads: 1 for the step itself; a continuation that ramps
     # them from 0 (after a failed Newton solve) reaches the same equation at 1.
     noise_scale = constant(1.0)
     if thermal:
         load = fem.Function(W, name="thermal_load")
-        F = F - noise_scale * overdamped.thermal_work(load, v, eta, dx)
+        step_residual = step_residual - noise_scale * overdamped.thermal_work(load, v, eta, dx)
         if scheme == "implicit_euler_gibbs":
             S = fem.functionspace(msh, ("DG", 0))
             stiffness = (
@@ -193,7 +207,7 @@ def overdamped_problem(
             noise = overdamped.stiffness_noise_work(
                 *stiffness, theta, v, eta, system.t0, system.dx_reduced
             )
-            F = F - noise_scale * noise
+            iteration_residual = iteration_residual - noise_scale * noise
             noise_tangent = -noise_scale * ufl.derivative(noise, system.w, ufl.TrialFunction(W))
     if not midpoint:
         beam = beam_tangent(system, params.tangent)
@@ -204,17 +218,107 @@ def overdamped_problem(
             system.EI, system.section_forces, system.dx_reduced,
         )  # fmt: skip
     else:
-        beam = ufl.derivative(elastic, system.w, ufl.TrialFunction(W))
-    J = ufl.derivative(drag, system.w) + beam
-    if noise_tangent is not None:
-        J = J + noise_tangent
+        beam = ufl.derivative(internal, system.w, ufl.TrialFunction(W))
+    iteration_jacobian = beam if noise_tangent is None else beam + noise_tangent
     if coupling is not None:
         if midpoint:
             coupling.evaluate_at_midpoint(w_n)
-        F = F + coupling.residual()
-        J = J + coupling.jacobian()
-    problem = newton_problem(system, F, J, params, name, coupling=coupling)
-    return OverdampedProblem(problem, w_n, dt_c, load, drag, elastic, stiffness, noise_scale)
+        iteration_residual = iteration_residual + coupling.residual()
+        iteration_jacobian = iteration_jacobian + coupling.jacobian()
+    step_jacobian = ufl.derivative(drag, system.w, ufl.TrialFunction(W))
+    step = None
+    if msh.comm.size == 1:
+        problem = newton_problem(
+            system, iteration_residual, iteration_jacobian, params, name, coupling=coupling
+        )
+        step = StepConstantPart(system, step_residual, step_jacobian)
+        _attach_step_part(problem, step)
+    else:  # a distributed mesh: the whole residual and tangent, dolfinx's callbacks
+        F, J = step_residual + iteration_residual, step_jacobian + iteration_jacobian
+        problem = newton_problem(system, F, J, params, name, coupling=coupling)
+    return OverdampedProblem(problem, w_n, dt_c, load, drag, elastic, stiffness, noise_scale, step)
+
+
+# -- the step-constant part of a time step -------------------------------------
+
+
+class StepConstantPart:
+    r"""The part of a step's residual that is affine in the iterate: :math:`A w + b`.
+
+    The drag of docs/dynamics.md Eq. (D1) is affine in :math:`w` (its tensor is
+    frozen at :math:`\theta_n`, data of the step), the external and thermal loads
+    do not depend on :math:`w`: their sum ``residual`` is exactly
+    :math:`A w + b` with the block-diagonal (nodal rule) :math:`A` = ``jacobian``
+    and :math:`b` = ``residual`` at :math:`w = 0`. Both are assembled once per
+    solve (:meth:`refresh`, after the step's data are set) instead of in every
+    Newton iteration, which takes the cos/sin of :math:`\theta_n` out of the
+    per-iteration kernels. ``vector`` (:math:`b`, zero in the constrained rows)
+    is assembled by :meth:`refresh`; :meth:`matrix` assembles :math:`A` (zero
+    constrained rows and columns) into a PETSc matrix of the Newton matrix's
+    pattern on first use after a refresh (the compiled backend assembles
+    :math:`A` from ``jacobian_form``'s kernel itself).
+    """
+
+    def __init__(self, system: FilamentSystem, residual, jacobian):
+        self.zero_state = fem.Function(system.W, name="zero_state")
+        self.residual_form = fem.form(residual)
+        self.offset_form = fem.form(ufl.replace(residual, {system.w: self.zero_state}))
+        self.jacobian_form = fem.form(jacobian)
+        self.fixed = fixed_dofs(system.bcs)
+        self._bcs = [bc._cpp_object for bc in system.bcs]
+        self.vector = np.zeros(system.dof_count)
+        self._matrix = None
+        self._stale = True
+
+    def refresh(self) -> None:
+        """Assemble :math:`b` from the current step data; :math:`A` on its next use."""
+        compiled = self.offset_form._cpp_object
+        self.vector[:] = 0.0
+        _cpp.fem.assemble_vector(self.vector, compiled, *_packed(compiled))
+        self.vector[self.fixed] = 0.0
+        self._stale = True
+
+    def matrix(self, pattern) -> PETSc.Mat:
+        """:math:`A` in a block matrix of the bilinear form ``pattern``'s sparsity (built once)."""
+        if self._matrix is None:
+            self._matrix = dolfinx.fem.petsc.create_matrix(pattern, kind="baij")
+        if self._stale:
+            A, compiled = self._matrix, self.jacobian_form._cpp_object
+            A.zeroEntries()
+            _cpp.fem.petsc.assemble_matrix(A, compiled, *_packed(compiled), self._bcs)
+            A.assemble()
+            self._stale = False
+        return self._matrix
+
+
+def _attach_step_part(problem, step: StepConstantPart) -> None:
+    """Add the step-constant part to ``problem``'s residual and Jacobian callbacks.
+
+    Wraps the registered callbacks (the per-iteration forms, with every other
+    hook): the residual gains :math:`A x + b` and the Jacobian :math:`A`, whose
+    constrained rows and columns are zero, so dolfinx's Dirichlet rows (``x``
+    in the residual, 1 on the diagonal) are kept.
+    """
+    snes = problem.solver
+    b, (function, _, f_kwargs) = snes.getFunction()
+    A, P, (jacobian, _, j_kwargs) = snes.getJacobian()
+    f_kwargs, j_kwargs = dict(f_kwargs or {}), dict(j_kwargs or {})
+    product = b.duplicate()
+    same = PETSc.Mat.Structure.SAME_NONZERO_PATTERN
+
+    def residual(snes_, x, b_):
+        function(snes_, x, b_, **f_kwargs)
+        step.matrix(problem.J).mult(x, product)
+        b_.axpy(1.0, product)
+        with b_.localForm() as local:
+            local.array[:] += step.vector
+
+    def jacobian_(snes_, x, A_, P_):
+        jacobian(snes_, x, A_, P_, **j_kwargs)
+        A_.axpy(1.0, step.matrix(problem.J), same)
+
+    snes.setFunction(residual, b)
+    snes.setJacobian(jacobian_, A, P)
 
 
 # -- the Newton problem and its hooks ------------------------------------------

@@ -279,6 +279,8 @@ class OverdampedStepper:
 
     def _newton(self) -> int:
         """One checked SNES solve; its shortened Newton steps are counted, failed or not."""
+        if self._forms.step is not None:
+            self._forms.step.refresh()  # the step's data are set: its constant part
         limit = self.problem.rotation_limit
         before = limit.count
         try:
