@@ -24,6 +24,8 @@ from fenics_filament.units import thermal_energy
 
 SUPPORT_TYPES = ("clamped", "pinned", "roller", "free")
 TANGENTS = ("mip", "consistent")
+#: Newton backends of a time step (fe/compiled.py; "snes" the reference and the fallback).
+BACKENDS = ("compiled", "snes")
 #: Time schemes (docs/dynamics.md): implicit Euler with the soft-stiffness thermal
 #: loads that make its stationary law Gibbs at any Δt (the default), the split
 #: midpoint (exact in law for the linearised chain, but its fast modes ring), and
@@ -185,6 +187,7 @@ class Solver:
     max_bisections: int = 12  # how often an increment may be halved
     max_substep_depth: int = 6  # dynamics: how often a failed time step may be bisected
     max_rotation_step: float = 0.5  # rad: a Newton step turning any θ by more is shortened
+    backend: str = "snes"  # time steps: "compiled" (fe/compiled.py) or "snes" (PETSc)
 
 
 @dataclass(frozen=True)
@@ -396,6 +399,7 @@ def scene_from_mapping(data: dict) -> Scene:
             "max_substep_depth": validate.non_negative_integer,
             "max_rotation_step": validate.positive,
             "tangent": lambda v, k: validate.choice(v, k, TANGENTS),
+            "backend": lambda v, k: validate.choice(v, k, BACKENDS),
         },
     )
     ensemble = _parse_simple(

@@ -17,12 +17,14 @@ impulses refine the same Wiener increment by a Brownian bridge
 residual.
 """
 
+import warnings
 from dataclasses import asdict, dataclass
 
 import numpy as np
 import ufl
 from dolfinx import fem
 
+from fenics_filament.fe.compiled import CompiledBackendWarning, compiled_newton
 from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.linearisation import assembled
 from fenics_filament.fe.newton import NewtonFailure, solve_checked
@@ -70,6 +72,7 @@ class StepStatistics:
     max_depth: int = 0  # deepest bisection level reached
     max_iterations: int = 0  # most Newton iterations in one solve
     limited_newton_steps: int = 0  # Newton steps shortened by solver.max_rotation_step
+    compiled_fallbacks: int = 0  # failed compiled solves solved again by SNES
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -146,6 +149,9 @@ class OverdampedStepper:
             built.thermal,
         )
         self._forms = built
+        self.backend, self.backend_note, self.compiled = "snes", None, None
+        if params.backend == "compiled":
+            self._use_compiled(params)
         self.stiffness_noise = built.stiffness_noise
         self.compressed_elements = 0
         if self.stiffness_noise is not None:
@@ -174,6 +180,23 @@ class OverdampedStepper:
                 self.node_weight,
                 self.zeta[:2],
             )
+
+    def _use_compiled(self, params: Solver) -> None:
+        """Solve with the compiled backend if it applies and passes its self-check.
+
+        Otherwise :attr:`backend_note` says why in one line (also a warning) and
+        SNES solves.
+        """
+        compiled, why = compiled_newton(self.system, self._forms, params, self.coupling)
+        if compiled is not None:
+            disagreement = compiled.self_check()
+            if disagreement is not None:
+                compiled, why = None, f"its start-up self-check failed: {disagreement}"
+        if compiled is None:
+            self.backend_note = f'solver.backend = "compiled" not used ({why}): SNES solves'
+            warnings.warn(self.backend_note, CompiledBackendWarning, stacklevel=3)
+            return
+        self.compiled, self.backend = compiled, "compiled"
 
     def set_reference_tension(self) -> None:
         r"""Scales of the soft-stiffness loads (Eq. (D14)) from the current state's tension.
@@ -278,12 +301,25 @@ class OverdampedStepper:
         return iterations
 
     def _newton(self) -> int:
-        """One checked SNES solve; its shortened Newton steps are counted, failed or not."""
+        """One checked Newton solve; its shortened Newton steps are counted, failed or not.
+
+        The compiled backend's if it is in use; a failed compiled solve is solved
+        again by SNES from the same start (``statistics.compiled_fallbacks``), so
+        what fails is SNES's solve, and the refinement of :meth:`_advance` follows.
+        """
         if self._forms.step is not None:
             self._forms.step.refresh()  # the step's data are set: its constant part
         limit = self.problem.rotation_limit
         before = limit.count
         try:
+            if self.compiled is not None:
+                start = self.system.w.x.array.copy()
+                try:
+                    return self.compiled.solve()
+                except NewtonFailure:  # SNES solves it again from the same start
+                    self.statistics.compiled_fallbacks += 1
+                    limit.count = before
+                    self.system.w.x.array[:] = start
             return solve_checked(self.problem)
         finally:
             self.statistics.limited_newton_steps += limit.count - before

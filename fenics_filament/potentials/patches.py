@@ -242,7 +242,7 @@ void hermite_table_eval(long n, const double *pts, const double *coef, long nx, 
 _COMPILE = ["cc", "-O3", "-fPIC", "-shared"]
 
 
-def _cache_dirs() -> list[Path]:
+def cache_dirs() -> list[Path]:
     """Where the compiled kernel is kept: ``$FENICS_FILAMENT_CACHE``, else
     ``$XDG_CACHE_HOME/fenics-filament`` (``~/.cache``), then the system temp dir."""
     root = os.environ.get("FENICS_FILAMENT_CACHE")
@@ -282,7 +282,7 @@ def kernel():
         return None
     key = hashlib.sha256((KERNEL_SOURCE + " ".join(_COMPILE)).encode()).hexdigest()[:16]
     errors = []
-    for directory in _cache_dirs():
+    for directory in cache_dirs():
         try:
             function = ctypes.CDLL(str(_compiled(directory, key))).hermite_table_eval
             break

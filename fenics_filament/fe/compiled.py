@@ -1,0 +1,450 @@
+"""The compiled Newton backend of a time step (``solver.backend = "compiled"``).
+
+The same Newton solve as the SNES problem of :func:`fenics_filament.fe.problem.overdamped_problem`
+(its convergence test, MIP section-force update, rotation limit and the
+step-constant part), run in C (:mod:`fenics_filament.fe.compiled_source`): the
+residual, tangent and section forces are the FFCx kernels of the problem's own
+compiled forms and expression, called by address, so the UFL forms stay the
+only statement of the equations. The linear solve is a block-tridiagonal LU of
+the 3 × 3 node blocks plus one refinement step, where SNES has PETSc's block
+LU plus one refinement; the results agree to round-off (tests/test_compiled.py).
+
+:func:`compiled_newton` builds it, or says in one sentence why it does not
+apply (then the stepper uses SNES): a distributed mesh, forms with integrals
+other than one over all cells, a mesh whose cells do not join consecutive node
+blocks, no C compiler. A potential is evaluated in C when its evaluation is
+``hermite_table`` (the table's own C kernel, by address), otherwise by a
+Python callback per residual (the coupling's own ``update``).
+
+The library is compiled once per machine with the system C compiler into
+``$FENICS_FILAMENT_CACHE`` (:func:`fenics_filament.potentials.patches.cache_dirs`),
+keyed by the hash of source, flags and platform.
+"""
+
+import ctypes
+import functools
+import hashlib
+import os
+import platform
+import subprocess
+import tempfile
+from pathlib import Path
+
+import cffi
+import numpy as np
+import ufl
+from dolfinx import cpp as _cpp
+
+from fenics_filament.fe.compiled_source import NEWTON_SOURCE
+from fenics_filament.fe.newton import NewtonFailure
+from fenics_filament.potentials import patches
+
+#: Flags of the compiled Newton library (portable: no ``-march=native``, so one
+#: cache serves the nodes of a heterogeneous cluster).
+FLAGS = ("-O2", "-fPIC", "-shared")
+
+_ffi = cffi.FFI()
+
+
+class CompiledBackendWarning(RuntimeWarning):
+    """``solver.backend = "compiled"`` was asked for and SNES solves instead."""
+
+
+class NotApplicable(Exception):
+    """The compiled backend cannot solve this problem (the message says why)."""
+
+
+@functools.cache
+def library():
+    """The compiled Newton library (ctypes), built on first use; raises NotApplicable."""
+    key = hashlib.sha256(
+        "\n".join((NEWTON_SOURCE, *FLAGS, platform.machine(), platform.system())).encode()
+    ).hexdigest()[:16]
+    errors = []
+    for directory in patches.cache_dirs():
+        try:
+            path = _build(directory, key)
+            lib = ctypes.CDLL(str(path))
+            break
+        except (OSError, subprocess.SubprocessError) as error:
+            errors.append(f"{directory}: {error}")
+    else:
+        raise NotApplicable(f"no C compiler for it ({'; '.join(errors)})")
+    pointer = ctypes.POINTER(_Problem)
+    lib.ff_newton.argtypes = [pointer, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    lib.ff_assemble.argtypes = [pointer] + [ctypes.c_void_p] * 4
+    lib.ff_section_forces.argtypes = [pointer]
+    for function in (lib.ff_newton, lib.ff_assemble, lib.ff_section_forces):
+        function.restype = ctypes.c_int
+    return lib
+
+
+def _build(directory: Path, key: str) -> Path:
+    directory.mkdir(parents=True, exist_ok=True)
+    target = directory / f"compiled_newton_{key}.so"
+    if not target.exists():
+        with tempfile.TemporaryDirectory(dir=directory) as tmp:
+            source = Path(tmp) / "newton.c"
+            source.write_text(NEWTON_SOURCE)
+            built = Path(tmp) / "newton.so"
+            subprocess.run(
+                ["cc", *FLAGS, str(source), "-o", str(built), "-lm"],
+                check=True,
+                capture_output=True,
+                timeout=120,
+            )
+            os.replace(built, target)  # atomic: concurrent ranks see one whole file
+    return target
+
+
+_p, _i32, _d, _l = ctypes.c_void_p, ctypes.c_int32, ctypes.c_double, ctypes.c_long
+
+
+class _Form(ctypes.Structure):
+    _fields_ = [("kernel", _p), ("gather", _p), ("stride", _i32), ("constants", _p)]
+
+
+class _Problem(ctypes.Structure):
+    _fields_ = [
+        *[(n, _i32) for n in ("ncells", "nblocks", "nfixed", "nrotations")],
+        *[(n, _p) for n in ("coordinates", "cell_blocks", "fixed", "rotations", "store")],
+        ("iterate", _i32),
+        *[(n, _Form) for n in ("residual", "jacobian", "step_jacobian")],
+        ("step_vector", _p),
+        ("mip", _i32),
+        ("forces", _Form),
+        ("forces_size", _i32),
+        ("forces_out", _p),
+        ("base", _i32),
+        ("step", _i32),
+        ("potential", _i32),
+        ("nnodes", _i32),
+        ("reference", _p),
+        ("node_dofs", _p),
+        ("anchor", _i32),
+        ("gradient_out", _p),
+        ("hessian_out", _p),
+        ("table", _p),
+        ("table_coefficients", _p),
+        ("table_nx", _l),
+        ("table_ny", _l),
+        *[(n, _d) for n in ("table_x0", "table_y0", "table_ihx", "table_ihy")],
+        ("table_sine", _i32),
+        ("callback", _p),
+        *[(n, _d) for n in ("rtol", "atol", "xtol", "max_rotation")],
+        ("max_iterations", _i32),
+    ]
+
+
+def _address(array: np.ndarray) -> int:
+    return array.ctypes.data
+
+
+def _cell_kernel(form) -> int:
+    """Address of the one cell kernel of a compiled dolfinx Form; NotApplicable otherwise."""
+    ufcx = form.ufcx_form
+    offsets = [ufcx.form_integral_offsets[i] for i in range(5)]
+    if offsets[1] != 1 or offsets[4] != 1 or ufcx.form_integral_ids[0] != -1:
+        raise NotApplicable("a form has integrals other than one over all cells")
+    return int(_ffi.cast("uintptr_t", ufcx.form_integrals[0].tabulate_tensor_float64))
+
+
+class CompiledNewton:
+    """The compiled Newton solve of one :class:`~fenics_filament.fe.problem.OverdampedProblem`.
+
+    :meth:`solve` advances ``system.w`` as ``solve_checked(built.problem)`` does
+    (returns the iteration count, raises :class:`NewtonFailure`, counts shortened
+    steps in ``problem.rotation_limit``); :meth:`self_check` compares one residual,
+    Jacobian and section-force evaluation with dolfinx's.
+    """
+
+    def __init__(self, system, built, params, coupling=None):
+        if system.mesh.comm.size > 1:
+            raise NotApplicable("a distributed mesh")
+        if built.step is None:
+            raise NotApplicable("the step's residual is not split")
+        self.system, self.built, self.params, self.coupling = system, built, params, coupling
+        self.lib = library()
+        problem, step = built.problem, built.step
+        self.forms = {
+            "residual": problem.F,
+            "jacobian": problem.J,
+            "step_jacobian": step.jacobian_form,
+        }
+        kernels = {name: _cell_kernel(form) for name, form in self.forms.items()}
+        self.mip = params.tangent == "mip"
+        msh = system.mesh
+        cells = np.arange(msh.topology.index_map(1).size_local, dtype=np.int32)
+        blocks = np.ascontiguousarray(system.W.dofmap.list, dtype=np.int32)
+        if blocks.shape[1] != 2 or np.any(np.abs(blocks[:, 0] - blocks[:, 1]) != 1):
+            raise NotApplicable("the cells do not join consecutive node blocks")
+        self.cell_blocks = blocks
+        geometry = msh.geometry.x[msh.geometry.dofmaps[0]]
+        self.coordinates = np.ascontiguousarray(geometry.reshape(len(cells), 6))
+
+        # The flat store: every Function the kernels read, one segment each.
+        functions = {}
+        for form in self.forms.values():
+            for f in form._cpp_object.coefficients:
+                functions.setdefault(_address(f.x.array), f.x.array)
+        if self.mip:
+            expression = system._mip_forces
+            for f in ufl.algorithms.extract_coefficients(expression.ufl_expression):
+                functions.setdefault(_address(f.x.array), f.x.array)
+        self.segments = []  # (store offset, Function array)
+        self.offset = {}
+        size = 0
+        for key, array in functions.items():
+            self.segments.append((size, array))
+            self.offset[key] = size
+            size += array.size
+        self.store = np.zeros(size)
+        self.gather = {name: self._gather(form) for name, form in self.forms.items()}
+
+        n = system.dof_count
+        self.n = n
+        self.iterate = self.offset[_address(system.w.x.array)]
+        s = _Problem()
+        s.ncells, s.nblocks = len(cells), n // 3
+        self.fixed = step.fixed.astype(np.int32)
+        self.rotations = np.ascontiguousarray(system.node_dofs[:, 2], dtype=np.int32)
+        s.nfixed, s.nrotations = self.fixed.size, self.rotations.size
+        s.coordinates, s.cell_blocks = _address(self.coordinates), _address(self.cell_blocks)
+        s.fixed, s.rotations, s.store = (
+            _address(self.fixed),
+            _address(self.rotations),
+            _address(self.store),
+        )
+        s.iterate = self.iterate
+        for name in self.forms:
+            form = getattr(s, name)
+            form.kernel, form.stride = kernels[name], self.gather[name].shape[1]
+            form.gather = _address(self.gather[name])
+        s.step_vector = _address(step.vector)
+        s.mip = int(self.mip)
+        if self.mip:
+            self._set_up_forces(s, system, cells)
+        s.potential, s.anchor = 0, -1
+        if coupling is not None:
+            self._set_up_potential(s, system, coupling, built)
+        s.rtol, s.atol, s.xtol = params.rtol, params.atol, params.xtol
+        s.max_rotation, s.max_iterations = params.max_rotation_step, params.max_iterations
+        self.struct = s
+        self._outputs = [self.iterate]
+        if self.mip:
+            self._outputs += [s.base, s.step, self.forces_offset]
+        if coupling is not None:
+            self._outputs += [
+                self.offset[_address(coupling.grad_V.x.array)],
+                self.offset[_address(coupling.hess_V.x.array)],
+            ]
+        self._written = [(o, a) for o, a in self.segments if o in self._outputs]
+        self._counts = (ctypes.c_int32(), ctypes.c_int32(), ctypes.c_double())
+
+    # -- set-up --------------------------------------------------------------
+
+    def _probe(self, pack):
+        """Store index of every packed coefficient: pack with each Function holding its indices."""
+        saved = [array.copy() for _, array in self.segments]
+        try:
+            for offset, array in self.segments:
+                array[:] = np.arange(offset, offset + array.size, dtype=float)
+            packed = pack()
+        finally:
+            for (_, array), copy in zip(self.segments, saved, strict=True):
+                array[:] = copy
+        return np.ascontiguousarray(np.rint(packed), dtype=np.int32)
+
+    def _gather(self, form):
+        compiled = form._cpp_object
+
+        def pack():
+            packed = _cpp.fem.pack_coefficients(compiled)
+            (array,) = packed.values()
+            return array.reshape(array.shape[0], -1)
+
+        return self._probe(pack)
+
+    def _set_up_forces(self, s, system, cells) -> None:
+        expression = system._mip_forces
+        compiled = expression._cpp_object
+        mesh_cpp = system.mesh._cpp_object
+        self.forces_gather = self._probe(
+            lambda: _cpp.fem.pack_coefficients(compiled, mesh_cpp, cells).reshape(len(cells), -1)
+        )
+        s.forces.kernel = int(
+            _ffi.cast("uintptr_t", expression.ufcx_expression.tabulate_tensor_float64)
+        )
+        s.forces.gather, s.forces.stride = (
+            _address(self.forces_gather),
+            self.forces_gather.shape[1],
+        )
+        forces = system.section_forces
+        size = expression.value_size * expression.X().shape[0]
+        if size > 16:
+            raise NotApplicable("the section-force expression has more than 16 values per cell")
+        self.forces_offset = self.offset[_address(forces.x.array)]
+        dofs = np.asarray(forces.function_space.dofmap.list, dtype=np.int32)
+        bs = forces.function_space.dofmap.bs
+        if dofs.shape[1] * bs != size:
+            raise NotApplicable("the section forces are not one value block per cell")
+        self.forces_out = np.ascontiguousarray(
+            self.forces_offset + (dofs[:, :, None] * bs + np.arange(bs)).reshape(len(cells), -1),
+            dtype=np.int32,
+        )
+        s.forces_size, s.forces_out = size, _address(self.forces_out)
+        s.base = self.offset[_address(system.mip_base.x.array)]
+        s.step = self.offset[_address(system.mip_step.x.array)]
+
+    def _set_up_potential(self, s, system, coupling, built) -> None:
+        s.nnodes = len(system.node_coordinates)
+        self.reference = np.ascontiguousarray(system.node_coordinates[:, :2], dtype=float)
+        self.node_dofs = np.ascontiguousarray(system.node_dofs, dtype=np.int32)
+        s.reference, s.node_dofs = _address(self.reference), _address(self.node_dofs)
+        if coupling._anchor is not None:
+            s.anchor = self.offset[_address(built.w_n.x.array)]
+        grad = self.offset[_address(coupling.grad_V.x.array)]
+        hess = self.offset[_address(coupling.hess_V.x.array)]
+        inverse_g = np.empty_like(coupling._g)
+        inverse_g[coupling._g] = np.arange(len(coupling._g))
+        inverse_h = np.empty_like(coupling._h)
+        inverse_h[coupling._h] = np.arange(len(coupling._h))
+        self.gradient_out = np.ascontiguousarray(
+            grad + (inverse_g[:, None] * 2 + np.arange(2)).ravel(), dtype=np.int32
+        )
+        self.hessian_out = np.ascontiguousarray(
+            hess + (inverse_h[:, None] * 4 + np.arange(4)).ravel(), dtype=np.int32
+        )
+        s.gradient_out, s.hessian_out = _address(self.gradient_out), _address(self.hessian_out)
+        self._grad, self._hess = grad, hess
+
+        def refresh():  # the coupling's own evaluation, at the store's iterate
+            coupling.update(self.store[self.iterate : self.iterate + self.n])
+            self.store[grad : grad + coupling.grad_V.x.array.size] = coupling.grad_V.x.array
+            self.store[hess : hess + coupling.hess_V.x.array.size] = coupling.hess_V.x.array
+
+        self._callback = ctypes.CFUNCTYPE(None)(refresh)
+        self.callback_address = ctypes.cast(self._callback, ctypes.c_void_p).value
+
+    @property
+    def evaluation(self) -> str:
+        """How the potential is evaluated in the loop: ``"none"``, ``"C"`` or ``"callback"``."""
+        if self.coupling is None:
+            return "none"
+        return "C" if self._table() is not None else "callback"
+
+    def _table(self):
+        field = self.coupling.field
+        if field._method(None) != "hermite_table" or patches.kernel() is None:
+            return None
+        return field.hermite_table
+
+    def _prepare(self) -> None:
+        """Copy the step's data into the store, pack the constants, point at the table."""
+        for offset, array in self.segments:
+            self.store[offset : offset + array.size] = array
+        s = self.struct
+        self._constants = []
+        for name, form in self.forms.items():
+            constants = _cpp.fem.pack_constants(form._cpp_object)
+            self._constants.append(constants)
+            getattr(s, name).constants = _address(constants) if constants.size else None
+        if self.mip:
+            constants = _cpp.fem.pack_constants(self.system._mip_forces._cpp_object)
+            self._constants.append(constants)
+            s.forces.constants = _address(constants) if constants.size else None
+        if self.coupling is not None:
+            table = self._table()
+            if table is None:
+                s.potential, s.callback = 2, self.callback_address
+            else:
+                s.potential = 1
+                s.table = ctypes.cast(patches.kernel(), ctypes.c_void_p).value
+                s.table_coefficients = table._address
+                nx, ny, x0, y0, ihx, ihy, sine = table._constants
+                s.table_nx, s.table_ny, s.table_x0, s.table_y0 = nx, ny, x0, y0
+                s.table_ihx, s.table_ihy, s.table_sine = ihx, ihy, sine
+
+    def _write_back(self) -> None:
+        for offset, array in self._written:
+            array[:] = self.store[offset : offset + array.size]
+        if self.coupling is not None:
+            self.coupling._last = None  # V itself was not refreshed: re-evaluate on use
+
+    # -- the solve -----------------------------------------------------------
+
+    def solve(self) -> int:
+        """Newton from the current ``system.w``; the iteration count, or NewtonFailure."""
+        self._prepare()
+        iterations, limited, fnorm = self._counts
+        reason = self.lib.ff_newton(
+            ctypes.byref(self.struct),
+            ctypes.addressof(iterations),
+            ctypes.addressof(limited),
+            ctypes.addressof(fnorm),
+        )
+        self._write_back()
+        self.built.problem.rotation_limit.count += limited.value
+        if reason <= 0:
+            raise NewtonFailure("compiled", reason, iterations.value, fnorm.value)
+        return iterations.value
+
+    def self_check(self, tolerance: float = 1e-12) -> str | None:
+        """One residual, Jacobian and section-force evaluation against dolfinx's.
+
+        At the current state and step data: None if they agree to ``tolerance``
+        relative to their largest entry, else what differs. Leaves the state as it was.
+        """
+        system, problem, step = self.system, self.built.problem, self.built.step
+        state = system.w.x.array.copy()
+        step.refresh()
+        if self.mip:
+            system.mip_base.x.array[:] = state
+            system.mip_step.x.array[:] = 0.0
+            system.update_section_forces()
+        x = problem.x.copy()
+        x.array[:] = state
+        b = x.duplicate()
+        problem.solver.computeFunction(x, b)
+        problem.solver.computeJacobian(x, problem.A, problem.A)
+        reference_F = b.array.copy()
+        reference_J = problem.A.convert("dense").getDenseArray()
+        nb = self.n // 3
+        F, D, L, U = np.zeros(self.n), np.zeros(9 * nb), np.zeros(9 * nb), np.zeros(9 * nb)
+        self._prepare()
+        self.lib.ff_assemble(ctypes.byref(self.struct), *map(_address, (F, D, L, U)))
+        J = np.zeros((self.n, self.n))
+        for i in range(nb):
+            rows = slice(3 * i, 3 * i + 3)
+            J[rows, rows] = D[9 * i : 9 * i + 9].reshape(3, 3)
+            if i > 0:
+                J[rows, 3 * i - 3 : 3 * i] = L[9 * i : 9 * i + 9].reshape(3, 3)
+            if i < nb - 1:
+                J[rows, 3 * i + 3 : 3 * i + 6] = U[9 * i : 9 * i + 9].reshape(3, 3)
+        problems = []
+        scale_J = np.abs(reference_J).max()
+        scale_F = max(np.abs(reference_F).max(), scale_J * np.abs(state).max())
+        if np.abs(J - reference_J).max() > tolerance * scale_J:
+            problems.append(f"Jacobian differs by {np.abs(J - reference_J).max():.2e}")
+        if np.abs(F - reference_F).max() > tolerance * scale_F:
+            problems.append(f"residual differs by {np.abs(F - reference_F).max():.2e}")
+        if self.mip:
+            reference = system.section_forces.x.array.copy()
+            self.lib.ff_section_forces(ctypes.byref(self.struct))
+            offset = self.forces_offset
+            mine = self.store[offset : offset + reference.size]
+            if np.abs(mine - reference).max() > tolerance * max(np.abs(reference).max(), 1e-300):
+                problems.append(f"section forces differ by {np.abs(mine - reference).max():.2e}")
+        system.w.x.array[:] = state
+        if self.coupling is not None:
+            self.coupling._last = None
+            self.coupling.update(state)
+        return "; ".join(problems) or None
+
+
+def compiled_newton(system, built, params, coupling=None):
+    """(CompiledNewton, None), or (None, why it does not apply)."""
+    try:
+        return CompiledNewton(system, built, params, coupling), None
+    except NotApplicable as reason:
+        return None, str(reason)

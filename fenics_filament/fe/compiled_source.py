@@ -1,0 +1,404 @@
+"""The C source of the compiled Newton solve (:mod:`fenics_filament.fe.compiled`).
+
+No equation of the model is written here: residual, tangent and MIP section
+forces come from the FFCx ``tabulate_tensor_float64`` kernels of the problem's
+own compiled forms and expression, called by address. The C code gathers their
+coefficients from one flat store, assembles into 3 × 3 node blocks of a
+block-tridiagonal matrix (dolfinx's Dirichlet convention: constrained rows
+and columns zero, 1 on the diagonal, residual rows equal to the iterate),
+solves by block LU plus one refinement step (PETSc's ``richardson`` with two
+iterations of an LU preconditioner) and runs the Newton loop of
+:func:`fenics_filament.fe.newton.convergence_test` with the rotation limit of
+:class:`fenics_filament.fe.newton.RotationLimit`.
+"""
+
+NEWTON_SOURCE = r"""
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef void (*kernel_t)(double *, const double *, const double *, const double *,
+                         const int *, const uint8_t *, void *);
+typedef void (*table_t)(long, const double *, const double *, long, long, double, double,
+                        double, double, int, double *, double *, double *);
+typedef void (*callback_t)(void);
+
+typedef struct {
+    kernel_t kernel;
+    const int32_t *gather; /* ncells x stride: store index of each packed coefficient */
+    int32_t stride;
+    const double *constants;
+} form_t;
+
+typedef struct {
+    int32_t ncells, nblocks, nfixed, nrotations;
+    const double *coordinates;  /* ncells x 6 */
+    const int32_t *cell_blocks; /* ncells x 2: node block of each cell vertex */
+    const int32_t *fixed;
+    const int32_t *rotations;
+    double *store;
+    int32_t iterate; /* offset of w in the store */
+    form_t residual, jacobian, step_jacobian;
+    const double *step_vector;
+    int32_t mip;
+    form_t forces;
+    int32_t forces_size;
+    const int32_t *forces_out; /* ncells x forces_size store indices */
+    int32_t base, step;
+    int32_t potential; /* 0 none, 1 table kernel, 2 callback */
+    int32_t nnodes;
+    const double *reference; /* nnodes x 2 */
+    const int32_t *node_dofs; /* nnodes x 3 */
+    int32_t anchor; /* offset of w_n (midpoint evaluation) or -1 */
+    const int32_t *gradient_out, *hessian_out; /* nnodes x 2, nnodes x 4 store indices */
+    table_t table;
+    const double *table_coefficients;
+    long table_nx, table_ny;
+    double table_x0, table_y0, table_ihx, table_ihy;
+    int32_t table_sine;
+    callback_t callback;
+    double rtol, atol, xtol, max_rotation;
+    int32_t max_iterations;
+} problem_t;
+
+typedef struct {
+    double *D, *L, *U;    /* blocks (i,i), (i,i-1), (i,i+1) */
+    double *SD, *SL, *SU; /* the step-constant part */
+    double *G, *X;        /* factor: inverse pivot blocks, G^-1 U */
+    double *F, *y, *r, *t, *packed, *element, *points, *values;
+} work_t;
+
+static void gather(const problem_t *p, const form_t *f, int32_t c, double *out)
+{
+    const int32_t *g = f->gather + (size_t)c * f->stride;
+    for (int32_t j = 0; j < f->stride; ++j) out[j] = p->store[g[j]];
+}
+
+static const int zero_index = 0;
+
+static void assemble_vector(const problem_t *p, work_t *w, const form_t *f, double *b)
+{
+    memset(b, 0, sizeof(double) * 3 * p->nblocks);
+    for (int32_t c = 0; c < p->ncells; ++c) {
+        double A[6] = {0, 0, 0, 0, 0, 0};
+        gather(p, f, c, w->packed);
+        f->kernel(A, w->packed, f->constants, p->coordinates + 6 * c, &zero_index, NULL, NULL);
+        for (int q = 0; q < 2; ++q) {
+            const int32_t blk = p->cell_blocks[2 * c + q];
+            for (int k = 0; k < 3; ++k) b[3 * blk + k] += A[3 * q + k];
+        }
+    }
+}
+
+static void assemble_blocks(const problem_t *p, work_t *w, const form_t *f, double *D, double *L,
+                            double *U)
+{
+    const size_t n = (size_t)9 * p->nblocks;
+    memset(D, 0, sizeof(double) * n);
+    memset(L, 0, sizeof(double) * n);
+    memset(U, 0, sizeof(double) * n);
+    for (int32_t c = 0; c < p->ncells; ++c) {
+        double A[36];
+        memset(A, 0, sizeof A);
+        gather(p, f, c, w->packed);
+        f->kernel(A, w->packed, f->constants, p->coordinates + 6 * c, &zero_index, NULL, NULL);
+        for (int a = 0; a < 2; ++a) {
+            const int32_t row = p->cell_blocks[2 * c + a];
+            for (int b = 0; b < 2; ++b) {
+                const int32_t col = p->cell_blocks[2 * c + b];
+                double *B = col == row ? D : (col < row ? L : U);
+                B += 9 * row;
+                for (int i = 0; i < 3; ++i)
+                    for (int j = 0; j < 3; ++j) B[3 * i + j] += A[(3 * a + i) * 6 + 3 * b + j];
+            }
+        }
+    }
+}
+
+/* y = A x for the block-tridiagonal A */
+static void multiply(int32_t nb, const double *D, const double *L, const double *U,
+                     const double *x, double *y)
+{
+    for (int32_t i = 0; i < nb; ++i) {
+        for (int r = 0; r < 3; ++r) {
+            double s = 0.0;
+            for (int k = 0; k < 3; ++k) s += D[9 * i + 3 * r + k] * x[3 * i + k];
+            if (i > 0)
+                for (int k = 0; k < 3; ++k) s += L[9 * i + 3 * r + k] * x[3 * (i - 1) + k];
+            if (i < nb - 1)
+                for (int k = 0; k < 3; ++k) s += U[9 * i + 3 * r + k] * x[3 * (i + 1) + k];
+            y[3 * i + r] = s;
+        }
+    }
+}
+
+static void update_potential(const problem_t *p, work_t *w)
+{
+    if (p->potential == 2) {
+        p->callback();
+        return;
+    }
+    const double *x = p->store + p->iterate;
+    for (int32_t j = 0; j < p->nnodes; ++j)
+        for (int k = 0; k < 2; ++k) {
+            const int32_t d = p->node_dofs[3 * j + k];
+            const double u = p->anchor >= 0 ? 0.5 * (x[d] + p->store[p->anchor + d]) : x[d];
+            w->points[2 * j + k] = p->reference[2 * j + k] + u;
+        }
+    const long n = p->nnodes;
+    double *v = w->values, *g = v + n, *h = v + 3 * n;
+    p->table(n, w->points, p->table_coefficients, p->table_nx, p->table_ny, p->table_x0,
+             p->table_y0, p->table_ihx, p->table_ihy, p->table_sine, v, g, h);
+    for (long j = 0; j < 2 * n; ++j) p->store[p->gradient_out[j]] = g[j];
+    for (long j = 0; j < 4 * n; ++j) p->store[p->hessian_out[j]] = h[j];
+}
+
+/* F(x) = per-iteration part + A_s x + b_s, constrained rows = x */
+static void residual(const problem_t *p, work_t *w)
+{
+    const double *x = p->store + p->iterate;
+    if (p->potential) update_potential(p, w);
+    assemble_vector(p, w, &p->residual, w->F);
+    multiply(p->nblocks, w->SD, w->SL, w->SU, x, w->t);
+    const int32_t n = 3 * p->nblocks;
+    for (int32_t i = 0; i < n; ++i) w->F[i] += w->t[i] + p->step_vector[i];
+    for (int32_t i = 0; i < p->nfixed; ++i) w->F[p->fixed[i]] = x[p->fixed[i]];
+}
+
+static void jacobian(const problem_t *p, work_t *w)
+{
+    assemble_blocks(p, w, &p->jacobian, w->D, w->L, w->U);
+    const size_t n = (size_t)9 * p->nblocks;
+    for (size_t i = 0; i < n; ++i) {
+        w->D[i] += w->SD[i];
+        w->L[i] += w->SL[i];
+        w->U[i] += w->SU[i];
+    }
+    for (int32_t f = 0; f < p->nfixed; ++f) {
+        const int32_t d = p->fixed[f], b = d / 3, k = d % 3;
+        for (int j = 0; j < 3; ++j) {
+            w->D[9 * b + 3 * k + j] = w->L[9 * b + 3 * k + j] = w->U[9 * b + 3 * k + j] = 0.0;
+            w->D[9 * b + 3 * j + k] = 0.0;
+            if (b > 0) w->U[9 * (b - 1) + 3 * j + k] = 0.0;
+            if (b < p->nblocks - 1) w->L[9 * (b + 1) + 3 * j + k] = 0.0;
+        }
+        w->D[9 * b + 3 * k + k] = 1.0;
+    }
+}
+
+/* inverse of a 3 x 3 block by Gauss-Jordan with partial pivoting; 0 if singular */
+static int invert3(const double *A, double *out)
+{
+    double m[3][6];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 6; ++j) m[i][j] = j < 3 ? A[3 * i + j] : (j - 3 == i);
+    for (int c = 0; c < 3; ++c) {
+        int piv = c;
+        for (int i = c + 1; i < 3; ++i)
+            if (fabs(m[i][c]) > fabs(m[piv][c])) piv = i;
+        if (!(fabs(m[piv][c]) > 0.0) || !isfinite(m[piv][c])) return 0;
+        if (piv != c)
+            for (int j = 0; j < 6; ++j) {
+                const double t = m[c][j];
+                m[c][j] = m[piv][j];
+                m[piv][j] = t;
+            }
+        const double inv = 1.0 / m[c][c];
+        for (int j = 0; j < 6; ++j) m[c][j] *= inv;
+        for (int i = 0; i < 3; ++i)
+            if (i != c) {
+                const double f = m[i][c];
+                for (int j = 0; j < 6; ++j) m[i][j] -= f * m[c][j];
+            }
+    }
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) out[3 * i + j] = m[i][3 + j];
+    return 1;
+}
+
+static void product3(const double *A, const double *B, double *C)
+{
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+}
+
+static int factor(int32_t nb, work_t *w)
+{
+    double S[9], T[9];
+    for (int32_t i = 0; i < nb; ++i) {
+        memcpy(S, w->D + 9 * i, sizeof S);
+        if (i > 0) {
+            product3(w->L + 9 * i, w->X + 9 * (i - 1), T);
+            for (int k = 0; k < 9; ++k) S[k] -= T[k];
+        }
+        if (!invert3(S, w->G + 9 * i)) return 0;
+        if (i < nb - 1) product3(w->G + 9 * i, w->U + 9 * i, w->X + 9 * i);
+    }
+    return 1;
+}
+
+static void substitute(int32_t nb, const work_t *w, const double *b, double *x)
+{
+    double s[3];
+    for (int32_t i = 0; i < nb; ++i) {
+        for (int r = 0; r < 3; ++r) {
+            s[r] = b[3 * i + r];
+            if (i > 0)
+                for (int k = 0; k < 3; ++k) s[r] -= w->L[9 * i + 3 * r + k] * x[3 * (i - 1) + k];
+        }
+        for (int r = 0; r < 3; ++r)
+            x[3 * i + r] = w->G[9 * i + 3 * r] * s[0] + w->G[9 * i + 3 * r + 1] * s[1] +
+                           w->G[9 * i + 3 * r + 2] * s[2];
+    }
+    for (int32_t i = nb - 2; i >= 0; --i)
+        for (int r = 0; r < 3; ++r)
+            for (int k = 0; k < 3; ++k)
+                x[3 * i + r] -= w->X[9 * i + 3 * r + k] * x[3 * (i + 1) + k];
+}
+
+/* y = J^-1 F by LU and one refinement step; 0 on a singular pivot */
+static int linear_solve(const problem_t *p, work_t *w)
+{
+    const int32_t nb = p->nblocks, n = 3 * nb;
+    if (!factor(nb, w)) return 0;
+    substitute(nb, w, w->F, w->y);
+    multiply(nb, w->D, w->L, w->U, w->y, w->t);
+    for (int32_t i = 0; i < n; ++i) w->r[i] = w->F[i] - w->t[i];
+    substitute(nb, w, w->r, w->t);
+    for (int32_t i = 0; i < n; ++i) w->y[i] += w->t[i];
+    return 1;
+}
+
+static void section_forces(const problem_t *p, work_t *w, int iteration)
+{
+    double *x = p->store + p->iterate, *base = p->store + p->base, *step = p->store + p->step;
+    const int32_t n = 3 * p->nblocks;
+    for (int32_t i = 0; i < n; ++i) {
+        step[i] = iteration == 0 ? 0.0 : x[i] - base[i];
+        if (iteration == 0) base[i] = x[i];
+    }
+    for (int32_t c = 0; c < p->ncells; ++c) {
+        double out[16];
+        memset(out, 0, sizeof out);
+        gather(p, &p->forces, c, w->packed);
+        p->forces.kernel(out, w->packed, p->forces.constants, p->coordinates + 6 * c, &zero_index,
+                         NULL, NULL);
+        for (int k = 0; k < p->forces_size; ++k)
+            p->store[p->forces_out[(size_t)c * p->forces_size + k]] = out[k];
+    }
+    for (int32_t i = 0; i < n; ++i) base[i] = x[i];
+}
+
+static double norm2(const double *v, int32_t n)
+{
+    double s = 0.0;
+    for (int32_t i = 0; i < n; ++i) s += v[i] * v[i];
+    return sqrt(s);
+}
+
+/* Converged reasons as PETSc's: 2 fnorm abs, 3 fnorm relative, 4 step; failures
+   -4 nan, -5 max iterations, -3 singular linear solve. */
+static int test(const problem_t *p, int it, double fnorm, double fnorm0, double step)
+{
+    if (fnorm != fnorm) return -4;
+    if (fnorm <= p->atol) return 2;
+    if (it > 0 && fnorm <= p->rtol * fnorm0) return 3;
+    if (it > 0 && step <= p->xtol) return 4;
+    if (it >= p->max_iterations) return -5;
+    return 0;
+}
+
+static int alloc(work_t *w, const problem_t *p)
+{
+    const size_t nb = p->nblocks, n = 3 * nb, nn = p->nnodes;
+    size_t stride = p->residual.stride;
+    if (p->jacobian.stride > stride) stride = p->jacobian.stride;
+    if (p->step_jacobian.stride > stride) stride = p->step_jacobian.stride;
+    if (p->mip && p->forces.stride > stride) stride = p->forces.stride;
+    const size_t total = 8 * 9 * nb + 4 * n + stride + 7 * nn + 2 * nn + 8;
+    double *m = (double *)calloc(total, sizeof(double));
+    if (!m) return 0;
+    w->D = m; w->L = m + 9 * nb; w->U = m + 18 * nb;
+    w->SD = m + 27 * nb; w->SL = m + 36 * nb; w->SU = m + 45 * nb;
+    w->G = m + 54 * nb; w->X = m + 63 * nb;
+    w->F = m + 72 * nb; w->y = w->F + n; w->r = w->y + n; w->t = w->r + n;
+    w->packed = w->t + n; w->values = w->packed + stride; w->points = w->values + 7 * nn;
+    return 1;
+}
+
+/* The assembled residual and Jacobian blocks at the store's iterate (self-check). */
+int ff_assemble(const problem_t *p, double *F, double *D, double *L, double *U)
+{
+    work_t w;
+    if (!alloc(&w, p)) return -1;
+    assemble_blocks(p, &w, &p->step_jacobian, w.SD, w.SL, w.SU);
+    residual(p, &w);
+    jacobian(p, &w);
+    const size_t n = 3 * (size_t)p->nblocks, m = 9 * (size_t)p->nblocks;
+    memcpy(F, w.F, n * sizeof(double));
+    memcpy(D, w.D, m * sizeof(double));
+    memcpy(L, w.L, m * sizeof(double));
+    memcpy(U, w.U, m * sizeof(double));
+    free(w.D);
+    return 0;
+}
+
+/* The MIP section forces of iteration 0 at the store's iterate (self-check). */
+int ff_section_forces(const problem_t *p)
+{
+    work_t w;
+    if (!alloc(&w, p)) return -1;
+    section_forces(p, &w, 0);
+    free(w.D);
+    return 0;
+}
+
+/* Newton from the store's iterate; returns the converged reason (> 0) or a failure
+   (< 0); out: iterations, shortened steps; fnorm: the last residual norm. */
+int ff_newton(const problem_t *p, int32_t *iterations, int32_t *limited, double *fnorm_out)
+{
+    work_t w;
+    if (!alloc(&w, p)) return -1;
+    double *x = p->store + p->iterate;
+    const int32_t n = 3 * p->nblocks;
+    assemble_blocks(p, &w, &p->step_jacobian, w.SD, w.SL, w.SU);
+    residual(p, &w);
+    double fnorm = norm2(w.F, n);
+    const double fnorm0 = fnorm;
+    int reason = test(p, 0, fnorm, fnorm0, 0.0), it = 0;
+    *limited = 0;
+    while (reason == 0) {
+        if (p->mip) section_forces(p, &w, it);
+        jacobian(p, &w);
+        if (!linear_solve(p, &w)) {
+            reason = -3;
+            break;
+        }
+        double largest = 0.0;
+        for (int32_t i = 0; i < p->nrotations; ++i) {
+            const double a = fabs(w.y[p->rotations[i]]);
+            if (a > largest) largest = a;
+        }
+        if (largest > p->max_rotation) {
+            const double s = p->max_rotation / largest;
+            for (int32_t i = 0; i < n; ++i) w.y[i] *= s;
+            ++*limited;
+        }
+        double step = 0.0;
+        for (int32_t i = 0; i < n; ++i) {
+            x[i] -= w.y[i];
+            if (fabs(w.y[i]) > step || w.y[i] != w.y[i]) step = fabs(w.y[i]);
+        }
+        residual(p, &w);
+        fnorm = norm2(w.F, n);
+        ++it;
+        reason = test(p, it, fnorm, fnorm0, step);
+    }
+    *iterations = it;
+    *fnorm_out = fnorm;
+    free(w.D);
+    return reason;
+}
+"""
