@@ -32,6 +32,7 @@ POTENTIAL = {
     "modes": [16, 16],
     "seed": 5,
     "origin": [-5.0, -5.0],
+    "grid": [40, 80],  # a coarse table (1.2 MB): both backends read the same one
 }
 SCHEMES = ("implicit_euler_gibbs", "midpoint", "implicit_euler")
 
