@@ -66,6 +66,7 @@ def _assert_same(case, steps=200, evaluation="hermite_table"):
     snes = _stepper(*case, "snes", evaluation)
     fast = _stepper(*case, "compiled", evaluation)
     assert fast.backend == "compiled", fast.backend_note
+    assert fast.problem.A.getType() == snes.problem.A.getType()  # the self-check left SNES alone
     its_snes, w_snes = _trajectory(snes, steps)
     its_fast, w_fast = _trajectory(fast, steps)
     np.testing.assert_array_equal(its_fast, its_snes)

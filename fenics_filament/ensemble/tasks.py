@@ -312,17 +312,25 @@ class BrownianTask:
             {"system": k, "filament": i, **mean_and_error(series[burn:, i])}
             for i in range(series.shape[1])
         ]
+        newton = stats.to_dict()
+        newton["backend"] = self._stepper.backend
+        if self._stepper.backend_note is not None:
+            newton["backend_note"] = self._stepper.backend_note
         return {
             "system": k,
             "filaments": filaments,
             "final_excess_length": series[-1].tolist(),
-            "newton": stats.to_dict(),
+            "newton": newton,
             "wall_time": time.perf_counter() - start_wall,
         }
 
     def summarise(self, results: list[dict]) -> dict:
         summary = combine_brownian(results, self.scene)
         summary["newton"]["xtol"] = brownian_solver(self.scene).xtol
+        for key in ("backend", "backend_note"):  # the Newton backend used, and why not compiled
+            values = sorted({r["newton"][key] for r in results if key in r["newton"]})
+            if values:
+                summary["newton"][key] = values[0] if len(values) == 1 else values
         if self.potential is not None:
             summary["potential_evaluation"] = self.potential.evaluation
         try:  # after the whole run: a failing reference must never cost the summary

@@ -30,6 +30,8 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+from petsc4py import PETSc
+
 import cffi
 import numpy as np
 import ufl
@@ -408,7 +410,7 @@ class CompiledNewton:
         problem.solver.computeFunction(x, b)
         problem.solver.computeJacobian(x, problem.A, problem.A)
         reference_F = b.array.copy()
-        reference_J = problem.A.convert("dense").getDenseArray()
+        reference_J = problem.A.convert("dense", PETSc.Mat()).getDenseArray()  # a copy
         nb = self.n // 3
         F, D, L, U = np.zeros(self.n), np.zeros(9 * nb), np.zeros(9 * nb), np.zeros(9 * nb)
         self._prepare()

@@ -187,7 +187,7 @@ class Solver:
     max_bisections: int = 12  # how often an increment may be halved
     max_substep_depth: int = 6  # dynamics: how often a failed time step may be bisected
     max_rotation_step: float = 0.5  # rad: a Newton step turning any θ by more is shortened
-    backend: str = "snes"  # time steps: "compiled" (fe/compiled.py) or "snes" (PETSc)
+    backend: str = "compiled"  # time steps: "compiled" (fe/compiled.py) or "snes" (PETSc)
 
 
 @dataclass(frozen=True)
