@@ -1275,22 +1275,24 @@ ARCLENGTH_FILAMENT_STEPS = 10 * 70 * 5 * 50_000
 
 
 def backends(target: float, repeats: int, configs=BACKEND_CONFIGS) -> list[dict]:
-    """Marginal time per step of both backends, in interleaved rounds, with the floor."""
+    """Marginal time per step of both backends and the floor, in interleaved rounds (the best
+    of each over the rounds)."""
     rows = []
     for potential, elements, count in configs:
         built = {b: build(elements, count, potential, backend=b) for b in BACKENDS}
         stepper = built["compiled"][0]
         if stepper.backend != "compiled":
             raise RuntimeError(stepper.backend_note)
-        best = {}
-        for _ in range(repeats):
+        best, floor = {}, np.inf
+        for _ in range(repeats):  # each round: the floor, then both backends
+            floor = min(floor, banded_floor(elements))
             for b, (stepper, start) in built.items():
                 m = marginal(stepper, start, target, 1)
                 if b not in best or m["s_per_step"] < best[b]["s_per_step"]:
                     best[b] = m
         row = {"potential": potential, "elements": elements, "count": count, **best}
         row["evaluation"] = built["compiled"][0].evaluation or "—"
-        row["floor"] = banded_floor(elements)
+        row["floor"] = floor
         rows.append(row)
         print(
             f"  backends {potential} {elements}×{count}: "
@@ -1401,9 +1403,9 @@ def backends_markdown(results: dict, command: str) -> str:
         "process on a shared 2-core machine: compare the numbers of this block, which come "
         "from one run; ratios move by ±30 % between runs).",
         "",
-        "Per filament-step, marginal (after 20 warm-up steps, the best of "
-        f"{results['repeats']} interleaved rounds), ÷ the LAPACK banded floor of one "
-        "filament's Newton system measured in the same run:",
+        "Per filament-step, marginal (after 20 warm-up steps), ÷ the LAPACK banded floor of "
+        f"one filament's Newton system; each the best of {results['repeats']} rounds that "
+        "measure the floor and both backends in turn:",
         "",
         "| potential | evaluation | elements | filaments | its/step snes | its/step compiled "
         "| floor [µs] | snes [µs] | compiled [µs] | snes ÷ floor | compiled ÷ floor | speed-up |",
@@ -1423,7 +1425,7 @@ def backends_markdown(results: dict, command: str) -> str:
     lines += [
         "",
         "The main job (`fenics-filament run` on the built-in scene: 400 elements × 5 "
-        "filaments, 4500 steps, one core), seconds:",
+        "filaments, 4500 steps, one core), seconds, the best of two interleaved runs each:",
         "",
         "| backend | run (summary.json wall_time) | wall (with start-up) | its/step |",
         "|---|---:|---:|---:|",
@@ -1471,7 +1473,7 @@ def run_backends(args) -> None:
     repeats = 2 if args.quick else 3
     results = {"date": time.strftime("%Y-%m-%d %H:%M"), "repeats": repeats}
     results["backends"] = backends(1.0 if args.quick else 2.0, repeats)
-    results["main_job"] = main_job(1)
+    results["main_job"] = main_job(2)
     results["start_up"] = start_up()
     results["wall"] = time.perf_counter() - t_start
     command = "OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_throughput.py --backends"

@@ -34,6 +34,7 @@ from petsc4py import PETSc
 
 import cffi
 import numpy as np
+import scipy.sparse
 import ufl
 from dolfinx import cpp as _cpp
 
@@ -43,7 +44,7 @@ from fenics_filament.potentials import patches
 
 #: Flags of the compiled Newton library (portable: no ``-march=native``, so one
 #: cache serves the nodes of a heterogeneous cluster).
-FLAGS = ("-O2", "-fPIC", "-shared")
+FLAGS = ("-O3", "-fno-math-errno", "-fPIC", "-shared")
 
 _ffi = cffi.FFI()
 
@@ -76,6 +77,8 @@ def library():
     lib.ff_newton.argtypes = [pointer, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
     lib.ff_assemble.argtypes = [pointer] + [ctypes.c_void_p] * 4
     lib.ff_section_forces.argtypes = [pointer]
+    lib.ff_work_size.argtypes = [pointer]
+    lib.ff_work_size.restype = ctypes.c_long
     for function in (lib.ff_newton, lib.ff_assemble, lib.ff_section_forces):
         function.restype = ctypes.c_int
     return lib
@@ -135,6 +138,7 @@ class _Problem(ctypes.Structure):
         ("callback", _p),
         *[(n, _d) for n in ("rtol", "atol", "xtol", "max_rotation")],
         ("max_iterations", _i32),
+        ("work", _p),
     ]
 
 
@@ -232,6 +236,8 @@ class CompiledNewton:
         s.rtol, s.atol, s.xtol = params.rtol, params.atol, params.xtol
         s.max_rotation, s.max_iterations = params.max_rotation_step, params.max_iterations
         self.struct = s
+        self.work = np.zeros(self.lib.ff_work_size(ctypes.byref(s)))
+        s.work = _address(self.work)
         self._outputs = [self.iterate]
         if self.mip:
             self._outputs += [s.base, s.step, self.forces_offset]
@@ -410,24 +416,20 @@ class CompiledNewton:
         problem.solver.computeFunction(x, b)
         problem.solver.computeJacobian(x, problem.A, problem.A)
         reference_F = b.array.copy()
-        reference_J = problem.A.convert("dense", PETSc.Mat()).getDenseArray()  # a copy
+        aij = problem.A.convert("aij", PETSc.Mat())  # a copy: SNES keeps its block matrix
+        reference_J = scipy.sparse.csr_matrix(aij.getValuesCSR()[::-1], shape=(self.n, self.n))
+        aij.destroy()
         nb = self.n // 3
         F, D, L, U = np.zeros(self.n), np.zeros(9 * nb), np.zeros(9 * nb), np.zeros(9 * nb)
         self._prepare()
         self.lib.ff_assemble(ctypes.byref(self.struct), *map(_address, (F, D, L, U)))
-        J = np.zeros((self.n, self.n))
-        for i in range(nb):
-            rows = slice(3 * i, 3 * i + 3)
-            J[rows, rows] = D[9 * i : 9 * i + 9].reshape(3, 3)
-            if i > 0:
-                J[rows, 3 * i - 3 : 3 * i] = L[9 * i : 9 * i + 9].reshape(3, 3)
-            if i < nb - 1:
-                J[rows, 3 * i + 3 : 3 * i + 6] = U[9 * i : 9 * i + 9].reshape(3, 3)
+        J = _block_tridiagonal(D, L, U, nb)
         problems = []
-        scale_J = np.abs(reference_J).max()
+        scale_J = abs(reference_J).max()
         scale_F = max(np.abs(reference_F).max(), scale_J * np.abs(state).max())
-        if np.abs(J - reference_J).max() > tolerance * scale_J:
-            problems.append(f"Jacobian differs by {np.abs(J - reference_J).max():.2e}")
+        difference = abs(J - reference_J).max()
+        if difference > tolerance * scale_J:
+            problems.append(f"Jacobian differs by {difference:.2e}")
         if np.abs(F - reference_F).max() > tolerance * scale_F:
             problems.append(f"residual differs by {np.abs(F - reference_F).max():.2e}")
         if self.mip:
@@ -442,6 +444,20 @@ class CompiledNewton:
             self.coupling._last = None
             self.coupling.update(state)
         return "; ".join(problems) or None
+
+
+def _block_tridiagonal(D, L, U, nb: int) -> scipy.sparse.csr_matrix:
+    """The sparse matrix of 3 × 3 blocks D (i, i), L (i, i − 1), U (i, i + 1)."""
+    rows, cols, values = [], [], []
+    i, j = np.meshgrid(np.arange(3), np.arange(3), indexing="ij")
+    for blocks, shift in ((D, 0), (L, -1), (U, 1)):
+        for b in range(max(0, -shift), nb - max(0, shift)):
+            rows.append(3 * b + i.ravel())
+            cols.append(3 * (b + shift) + j.ravel())
+            values.append(blocks[9 * b : 9 * b + 9])
+    n = 3 * nb
+    rows, cols, values = map(np.concatenate, (rows, cols, values))
+    return scipy.sparse.csr_matrix((values, (rows, cols)), shape=(n, n))
 
 
 def compiled_newton(system, built, params, coupling=None):

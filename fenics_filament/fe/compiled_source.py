@@ -60,6 +60,7 @@ typedef struct {
     callback_t callback;
     double rtol, atol, xtol, max_rotation;
     int32_t max_iterations;
+    double *work; /* ff_work_size doubles of scratch, or NULL: allocated per call */
 } problem_t;
 
 typedef struct {
@@ -310,22 +311,35 @@ static int test(const problem_t *p, int it, double fnorm, double fnorm0, double 
     return 0;
 }
 
-static int alloc(work_t *w, const problem_t *p)
+/* Doubles of scratch a solve needs. */
+long ff_work_size(const problem_t *p)
 {
     const size_t nb = p->nblocks, n = 3 * nb, nn = p->nnodes;
     size_t stride = p->residual.stride;
     if (p->jacobian.stride > stride) stride = p->jacobian.stride;
     if (p->step_jacobian.stride > stride) stride = p->step_jacobian.stride;
     if (p->mip && p->forces.stride > stride) stride = p->forces.stride;
-    const size_t total = 8 * 9 * nb + 4 * n + stride + 7 * nn + 2 * nn + 8;
-    double *m = (double *)calloc(total, sizeof(double));
+    return (long)(8 * 9 * nb + 4 * n + stride + 7 * nn + 2 * nn + 8);
+}
+
+static int alloc(work_t *w, const problem_t *p)
+{
+    const size_t nb = p->nblocks, n = 3 * nb, nn = p->nnodes;
+    double *m = p->work ? p->work : (double *)calloc((size_t)ff_work_size(p), sizeof(double));
     if (!m) return 0;
     w->D = m; w->L = m + 9 * nb; w->U = m + 18 * nb;
     w->SD = m + 27 * nb; w->SL = m + 36 * nb; w->SU = m + 45 * nb;
     w->G = m + 54 * nb; w->X = m + 63 * nb;
     w->F = m + 72 * nb; w->y = w->F + n; w->r = w->y + n; w->t = w->r + n;
-    w->packed = w->t + n; w->values = w->packed + stride; w->points = w->values + 7 * nn;
+    w->packed = w->t + n;
+    w->values = w->packed + (ff_work_size(p) - 8 - 9 * nn - 72 * nb - 4 * n);
+    w->points = w->values + 7 * nn;
     return 1;
+}
+
+static void release(work_t *w, const problem_t *p)
+{
+    if (!p->work) free(w->D);
 }
 
 /* The assembled residual and Jacobian blocks at the store's iterate (self-check). */
@@ -341,7 +355,7 @@ int ff_assemble(const problem_t *p, double *F, double *D, double *L, double *U)
     memcpy(D, w.D, m * sizeof(double));
     memcpy(L, w.L, m * sizeof(double));
     memcpy(U, w.U, m * sizeof(double));
-    free(w.D);
+    release(&w, p);
     return 0;
 }
 
@@ -351,7 +365,7 @@ int ff_section_forces(const problem_t *p)
     work_t w;
     if (!alloc(&w, p)) return -1;
     section_forces(p, &w, 0);
-    free(w.D);
+    release(&w, p);
     return 0;
 }
 
@@ -398,7 +412,7 @@ int ff_newton(const problem_t *p, int32_t *iterations, int32_t *limited, double 
     }
     *iterations = it;
     *fnorm_out = fnorm;
-    free(w.D);
+    release(&w, p);
     return reason;
 }
 """
