@@ -1267,7 +1267,20 @@ BACKENDS_INTRO = """## The two Newton backends
 runs each time step's Newton solve in C from the FFCx kernels of the same forms SNES
 assembles; `"snes"` is PETSc SNES with dolfinx's assemblers, the reference path and
 the fallback. Both take the same Newton iterations and agree to round-off
-(tests/test_compiled.py). The block below is generated; do not edit it by hand.
+(tests/test_compiled.py). The C library is built at first use with the system
+compiler (`-O3 -fno-math-errno`, no `-march=native`) into `$FENICS_FILAMENT_CACHE`
+(default `~/.cache/fenics-filament`), keyed by source, flags and platform; a start-up
+self-check compares one residual, Jacobian and section-force evaluation with
+dolfinx's. Where the backend does not apply (a distributed mesh, forms with
+integrals other than one over all cells, no compiler) or the self-check disagrees,
+the run warns once (`CompiledBackendWarning`), records `newton.backend_note` in
+summary.json and solves with SNES; a failed compiled solve is solved again by SNES
+(`newton.compiled_fallbacks`) before the usual continuation and substeps. A
+potential with `hermite_table` evaluation is evaluated by its C kernel inside the
+loop; any other evaluation by the coupling's own Python update, called back once per
+residual. Per step, outside Newton, the noise draw, the thermal loads and the
+step-constant residual part are still Python/dolfinx. The block below is generated;
+do not edit it by hand.
 
 """
 #: The paper's Fig. arclength run (``--full``): tensions × systems × filaments × steps.
@@ -1401,7 +1414,9 @@ def backends_markdown(results: dict, command: str) -> str:
         "",
         f"Command: `{command}` ({results['wall']:.0f} s, {results['date']}; one core per "
         "process on a shared 2-core machine: compare the numbers of this block, which come "
-        "from one run; ratios move by ±30 % between runs).",
+        "from one run; ratios move by ±30 % between runs, and load from other jobs inflates "
+        "the steppers' times more than the floor's: the speed-up column is what carries "
+        "over to another machine or load).",
         "",
         "Per filament-step, marginal (after 20 warm-up steps), ÷ the LAPACK banded floor of "
         f"one filament's Newton system; each the best of {results['repeats']} rounds that "
