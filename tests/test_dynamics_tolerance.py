@@ -91,13 +91,15 @@ def test_static_and_athermal_runs_keep_their_solver():
 
 
 def test_natural_ordering_lu_has_no_fill_in():
-    """Three filaments in one system: the factor has exactly the matrix's nonzeros."""
+    """Three filaments in one system: the factor has exactly the matrix's nonzeros.
+
+    The SNES backend's LU (the compiled backend has no PETSc factor to inspect).
+    """
     scene = _scene(count=3)
     system = FilamentSystem(scene.filament, scene.supports)
     solve_static(system, scene.solver)
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, scene.time.dt, scene.solver, seed=4
-    )
+    snes = dataclasses.replace(scene.solver, backend="snes")
+    stepper = OverdampedStepper(system, scene.environment, scene.drag, scene.time.dt, snes, seed=4)
     stepper.step(0)
     snes = stepper.problem.solver
     matrix = snes.getJacobian()[0].getInfo()["nz_used"]
