@@ -22,6 +22,7 @@ import time
 import h5py
 import numpy as np
 
+from fenics_filament.analysis.control_variates import control_variate_mean
 from fenics_filament.analysis.references import (
     athermal_reference,
     deviation,
@@ -34,7 +35,11 @@ from fenics_filament.fe.system import FilamentSystem, filament_results
 from fenics_filament.io.field_output import write_field_outputs
 from fenics_filament.io.output import BeamWriter
 from fenics_filament.io.scene import Scene, brownian_solver
-from fenics_filament.physics.athermal import CoupledStaticSolver, system_result
+from fenics_filament.physics.athermal import (
+    CoupledStaticSolver,
+    linear_response_excess_lengths,
+    system_result,
+)
 from fenics_filament.physics.overdamped import OverdampedStepper, StepFailure, StepStatistics
 from fenics_filament.physics.static import solve_static
 from fenics_filament.physics.trajectory import Trajectory
@@ -205,38 +210,85 @@ class BrownianTask:
 
     One stepper per rank serves all its systems (the compiled forms and the
     SNES are reused; the state, the noise key and the field are swapped).
-    Every trajectory starts from the static equilibrium of the end loads.
+    A trajectory starts from the static equilibrium of the end loads, or with
+    ``ensemble.start = "athermal"`` from its realisation's athermal equilibrium.
+
+    In a potential, system ``k`` may also carry a control (``ensemble.control_variate``,
+    docs/variance_reduction.md): its **athermal twin** (``athermal_twin``: the static
+    equilibrium at T = 0 in realisation ``k``, solved as :class:`AthermalTask` solves
+    system ``k``, with ``scene.potential`` as given) or its exact **linear response**
+    ΔL (``linear_response``, theory.ensemble). With ``ensemble.athermal_systems`` = M
+    the task has M systems: ``k < ensemble.systems`` Brownian with their twins,
+    the others twins alone (no dynamics), so that the runner deals, stores,
+    resumes and slices them like any system.
     """
 
     mode = "brownian"
 
     def __init__(self, scene: Scene, out):
-        self.scene, self.out, self.systems = scene, out, scene.ensemble.systems
+        self.scene, self.out = scene, out
+        e = scene.ensemble
+        #: Systems with a trajectory; k >= this are athermal controls only.
+        self.trajectories = e.systems
+        self.systems = max(e.systems, e.athermal_systems)
         self._stepper = None
+        self._twin = None
         #: The scene's potential, ``evaluation = "auto"`` resolved (``brownian_evaluation``).
         self.potential = (
             brownian_evaluation(scene.potential) if scene.potential is not None else None
         )
 
     def units(self, k: int) -> int:
-        return self.scene.time.steps
+        return self.scene.time.steps if k < self.trajectories else 1
 
     def _build(self):
         self._stepper = brownian_stepper(self.scene, self.potential)
         self.start = self._stepper.system.w.x.array.copy()
         self.coupling = self._stepper.coupling
 
+    def athermal_twin(self, k: int) -> dict:
+        """System ``k``'s athermal twin: ΔL per filament (end and geometric), solver, state."""
+        field = sample_field(self.scene.potential, k)
+        if self._twin is None:
+            system = FilamentSystem(self.scene.filament, self.scene.supports)
+            self._twin = CoupledStaticSolver(system, field, self.scene.solver, name="twin")
+        stats = self._twin.solve(field)
+        filaments = filament_results(self._twin.system)
+        return {
+            "excess_length": [f["excess_length"] for f in filaments],
+            "excess_length_geometric": [f["excess_length_geometric"] for f in filaments],
+            "solver": stats.to_dict(),
+        }
+
+    def _controls(self, k: int) -> dict:
+        """The controls system ``k`` carries (and the twin's state, for the athermal start)."""
+        e, out = self.scene.ensemble, {}
+        if e.control_variate == "athermal_twin" or e.start == "athermal":
+            out["athermal_twin"] = self.athermal_twin(k)
+        if e.control_variate == "linear_response":
+            field = sample_field(self.scene.potential, k)
+            out["linear_response"] = linear_response_excess_lengths(field, self.scene)
+        return out
+
     def run(self, k: int, ctx) -> dict:
         """Advance system ``k`` to the end (or raise Interrupted/StepFailure after a checkpoint)."""
+        if k >= self.trajectories:
+            result = {"system": k, "athermal_only": True, **self._controls(k)}
+            ctx.progress(1)
+            return result
         if self._stepper is None:
             self._build()
         scene, stepper = self.scene, self._stepper
         system = stepper.system
         paths = ctx.paths(k)
+        controls = self._controls(k) if self.scene.potential is not None else {}
+        start = self.start
+        if scene.ensemble.start == "athermal":
+            start = self._twin.system.w.x.array.copy()
         if self.coupling is not None:
             self.coupling.set_field(sample_field(self.potential, k))
         start_wall = time.perf_counter()
-        trajectory = Trajectory(stepper, k, scene.time.steps, self.start)
+        trajectory = Trajectory(stepper, k, scene.time.steps, start)
         snap = ctx.checkpoint(k)
         if snap is not None:
             trajectory.restore(snap)
@@ -276,7 +328,8 @@ class BrownianTask:
         finally:
             if writer is not None:
                 writer.close()
-        return self._finish(k, paths, np.array(trajectory.series), stepper.statistics, start_wall)
+        result = self._finish(k, paths, np.array(trajectory.series), stepper.statistics, start_wall)
+        return result | controls
 
     def _finish(self, k, paths, series, stats: StepStatistics, start_wall) -> dict:
         scene, system = self.scene, self._stepper.system
@@ -321,7 +374,11 @@ class BrownianTask:
         }
 
     def summarise(self, results: list[dict]) -> dict:
+        controls_only = [r for r in results if r.get("athermal_only")]
+        results = [r for r in results if not r.get("athermal_only")]
         summary = combine_brownian(results, self.scene)
+        if self.scene.ensemble.control_variate != "none":
+            summary["control_variate"] = control_variate_summary(results, controls_only, self.scene)
         summary["newton"]["xtol"] = brownian_solver(self.scene).xtol
         if self.potential is not None:
             summary["potential_evaluation"] = self.potential.evaluation
@@ -352,6 +409,44 @@ class BrownianTask:
             el = summary["excess_length"]
             el["mean_with_unresolved_modes"] = el["mean"] + unresolved["correction"]
         return summary
+
+
+def control_variate_summary(results: list[dict], controls_only: list[dict], scene: Scene) -> dict:
+    r"""⟨ΔL⟩ with the run's control variate (analysis.control_variates), beside the plain mean.
+
+    The samples are the systems: y_k the mean over system k's filaments of their
+    ⟨ΔL⟩ after burn-in (the plain estimate's samples in a potential), x_k the
+    mean over its filaments of the control: the athermal twin's end-displacement
+    ΔL (μ̂ the mean over the M systems' twins, ``controls_only`` the M − n
+    without dynamics) or the exact linear-response ΔL (μ the exact ensemble mean
+    of ``athermal_reference``, the same mode sum averaged over the sampled
+    ensemble: ⟨⟨ΔL⟩⟩_CV = ȳ − β(x̄ − μ)). Raises nothing: an estimate that cannot
+    be made says why in ``error``.
+    """
+    kind = scene.ensemble.control_variate
+    key = "athermal_twin" if kind == "athermal_twin" else "linear_response"
+
+    def value(r):
+        entry = r[key]
+        return float(np.mean(entry["excess_length"] if key == "athermal_twin" else entry))
+
+    y = [np.mean([f["mean"] for f in r["filaments"]]) for r in results]
+    x = [value(r) for r in results]
+    out = {"kind": kind}
+    try:
+        if kind == "athermal_twin":
+            out |= control_variate_mean(y, x, extra=[value(r) for r in controls_only])
+        else:
+            out |= control_variate_mean(y, x, mean=athermal_reference(scene)["mean_excess_length"])
+    except (ValueError, KeyError) as exc:
+        out["error"] = str(exc)
+    out["note"] = (
+        "mean = plain_mean - beta (mean of the pairs' controls - control_mean); stderr by "
+        "the regression formula (beta's and control_mean's errors included); "
+        "variance_reduction = (plain_stderr / stderr)^2; samples: the systems' filament-"
+        "averaged <dL> and their controls (docs/variance_reduction.md)"
+    )
+    return out
 
 
 def combine_brownian(results: list[dict], scene: Scene) -> dict:

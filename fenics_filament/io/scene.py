@@ -29,6 +29,13 @@ TANGENTS = ("mip", "consistent")
 #: midpoint (exact in law for the linearised chain, but its fast modes ring), and
 #: the paper's implicit Euler.
 SCHEMES = ("implicit_euler_gibbs", "midpoint", "implicit_euler")
+#: ``ensemble.control_variate`` (docs/variance_reduction.md): the control of each
+#: Brownian system in a potential — its realisation's static equilibrium at T = 0
+#: (its athermal twin) or its exact linear-response ΔL.
+CONTROL_VARIATES = ("none", "athermal_twin", "linear_response")
+#: ``ensemble.start``: a Brownian trajectory starts from the static equilibrium of the
+#: end loads (straight) or from its realisation's athermal equilibrium.
+STARTS = ("end_load", "athermal")
 
 #: Which of (u_x, u_y, θ) each support type fixes.
 SUPPORT_CONSTRAINTS = {
@@ -194,6 +201,14 @@ class Ensemble:
     #: −1: every thermal random number negated (the antithetic twin of the same run;
     #: docs/dynamics.md, "Random streams").
     noise_sign: int = 1
+    #: "athermal_twin" or "linear_response": the summary's ``control_variate`` block
+    #: (docs/variance_reduction.md); "none": the plain mean only.
+    control_variate: str = "none"
+    #: M, the athermal systems of the twin's control mean (the twins included; systems
+    #: k ≥ ensemble.systems are solved at T = 0 only); 0: M = ensemble.systems.
+    athermal_systems: int = 0
+    #: "end_load" (the straight static state) or "athermal" (the realisation's T = 0 equilibrium).
+    start: str = "end_load"
 
 
 @dataclass(frozen=True)
@@ -406,6 +421,9 @@ def scene_from_mapping(data: dict) -> Scene:
             "systems": validate.positive_integer,
             "seed": validate.non_negative_integer,
             "noise_sign": validate.sign,
+            "control_variate": lambda v, k: validate.choice(v, k, CONTROL_VARIATES),
+            "athermal_systems": validate.non_negative_integer,
+            "start": lambda v, k: validate.choice(v, k, STARTS),
         },
     )
     output = _parse_simple(
@@ -534,10 +552,50 @@ def _check_consistency(scene: Scene, tables: dict) -> None:
             "use clamped, or pinned with pinned/roller, or add a [time] section",
         )
     _check_step_size(scene)
+    _check_variance_reduction(scene)
     if scene.potential is not None:
         f = scene.filament
         x0, y0 = f.origin
         scene.potential.check_covers(x0, x0 + f.length, y0, y0 + (f.count - 1) * f.spacing)
+
+
+def _check_variance_reduction(scene: Scene) -> None:
+    """``ensemble.control_variate``, ``athermal_systems`` and ``start`` need what they use."""
+    e = scene.ensemble
+    brownian_in_potential = not scene.is_static and scene.potential is not None
+    if e.start != "end_load" and not brownian_in_potential:
+        raise SceneError("ensemble.start", f'"{e.start}" needs a [time] and a [potential] section')
+    if e.control_variate != "none":
+        if not brownian_in_potential:
+            raise SceneError(
+                "ensemble.control_variate",
+                f'"{e.control_variate}" is a control for Brownian runs in a potential: '
+                "it needs a [time] and a [potential] section",
+            )
+        if e.systems < 3:
+            raise SceneError(
+                "ensemble.control_variate",
+                f"needs ensemble.systems >= 3 (got {e.systems}): β and the residual "
+                "spread are estimated from the systems",
+            )
+        tau = scene.end_tension
+        if e.control_variate == "linear_response" and (tau is None or tau < 0):
+            raise SceneError(
+                "ensemble.control_variate",
+                '"linear_response" needs a right roller under a tension τ >= 0',
+            )
+    if e.athermal_systems:
+        if e.control_variate != "athermal_twin":
+            raise SceneError(
+                "ensemble.athermal_systems",
+                'counts the athermal controls of ensemble.control_variate = "athermal_twin"',
+            )
+        if e.athermal_systems < e.systems:
+            raise SceneError(
+                "ensemble.athermal_systems",
+                f"must be >= ensemble.systems ({e.systems}): the twins are among them "
+                f"(got {e.athermal_systems})",
+            )
 
 
 def load_scene(path: str | Path) -> Scene:

@@ -85,21 +85,36 @@ class CoupledStaticSolver:
 # ----------------------------------------------------------------- results
 
 
+def linear_response_excess_lengths(field: RandomField, scene: Scene) -> list[float] | None:
+    """Each filament's linear-response ΔL in ``field`` (theory.ensemble, THEORY_MODES modes).
+
+    Σ_n (L0/4) z_n² f_n² / (κ z_n⁴ + τ z_n²)² with the realisation's own force modes
+    f_n on the filament's line; its ensemble mean is
+    ``theory.ensemble.mean_excess_length``. None unless the right end is a roller
+    under a tension τ >= 0.
+    """
+    tau, f = scene.end_tension, scene.filament
+    if tau is None or tau < 0:
+        return None
+    out = []
+    for i in range(f.count):
+        fn = theory_ensemble.force_modes(field, f.length, THEORY_MODES, f.line_y(i), f.origin[0])
+        out.append(
+            theory_ensemble.linear_response_excess_length(fn**2, f.length, f.bending_stiffness, tau)
+        )
+    return out
+
+
 def system_result(k: int, solver: CoupledStaticSolver, scene: Scene, stats) -> dict:
     """Result of system ``k``: per filament ΔL (end and geometric) and its linear response."""
     system, coupling = solver.system, solver.coupling
     filaments = filament_results(system)
-    tau = scene.end_tension
     lines = [scene.filament.line_y(i) for i in range(scene.filament.count)]
-    for fil, y in zip(filaments, lines, strict=True):
+    response = linear_response_excess_lengths(coupling.field, scene)
+    for i, (fil, y) in enumerate(zip(filaments, lines, strict=True)):
         fil["line_y"] = y
-        if tau is not None and tau >= 0:
-            fn = theory_ensemble.force_modes(
-                coupling.field, scene.filament.length, THEORY_MODES, y, scene.filament.origin[0]
-            )
-            fil["excess_length_linear_response"] = theory_ensemble.linear_response_excess_length(
-                fn**2, scene.filament.length, scene.filament.bending_stiffness, tau
-            )
+        if response is not None:
+            fil["excess_length_linear_response"] = response[i]
     return {
         "system": k,
         "realisation": k,
