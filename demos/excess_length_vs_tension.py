@@ -30,12 +30,25 @@
 #     .venv/bin/mpirun -n 8 .venv/bin/python demos/excess_length_vs_tension.py --full
 #
 # ``--full`` is the paper's experiment: 10 tensions from 10⁻² to 50 pN, 70 systems
-# of 5 filaments, 5·10⁴ steps each (≈ 1.7·10⁸ filament-steps: a cluster job).
+# of 5 filaments, 5·10⁴ steps each (≈ 1.7·10⁸ filament-steps: a cluster job), run
+# as slices of a job array (docs/cluster.md) and merged:
+#
+#     .venv/bin/python demos/excess_length_vs_tension.py --full --systems 0:35 --out run/s0
+#     .venv/bin/python demos/excess_length_vs_tension.py --full --systems 35:70 --out run/s35
+#     .venv/bin/python demos/excess_length_vs_tension.py --full --merge run/s0 run/s35 --out run/all
+#
+# ``--control-variate athermal_twin --controls M`` (or ``linear_response``) runs
+# every system with its control (docs/variance_reduction.md): the rows then give
+# the reduced estimate, with the plain one, ρ and the variance-reduction factor
+# beside it; ``--start athermal`` starts each trajectory from its realisation's
+# athermal equilibrium.
+#
+# ``--resume`` continues an interrupted run (or slice) from its checkpoints;
+# without ``--resume`` or ``--overwrite`` a folder that holds runs is refused.
 # Writes ``excess_length_vs_tension.csv``, ``excess_length_vs_tension.png`` and,
 # per tension, the run's folder (summary.json, time series, XDMF final states).
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -47,10 +60,11 @@ import numpy as np
 from fenics_filament import theory
 from fenics_filament.analysis.fits import power_law_fit
 from fenics_filament.analysis.references import athermal_reference
-from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.cli import StopFlag
+from fenics_filament.ensemble import experiments
 from fenics_filament.io.output import write_csv, write_json
 from fenics_filament.io.plots import pyplot, save_figure
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.io.scene import CONTROL_VARIATES, STARTS, scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.units import thermal_energy
 
@@ -66,7 +80,6 @@ def arguments(argv=None):
     parser = argparse.ArgumentParser(description="ΔL against tension (paper Fig. arclength)")
     parser.add_argument("--full", action="store_true", help="the paper's sizes")
     parser.add_argument("--tensions", type=float, nargs="+", help="τ values [pN]")
-    parser.add_argument("--systems", type=int, help="systems (potential realisations) per τ")
     parser.add_argument("--steps", type=int, help="time steps per system")
     parser.add_argument("--elements", type=int, default=400)
     parser.add_argument("--scheme", default="implicit_euler_gibbs")
@@ -75,16 +88,23 @@ def arguments(argv=None):
     )
     parser.add_argument("--grid", type=int, default=25, help="tensions of the theory curves")
     parser.add_argument(
-        "--replot", action="store_true", help="no runs: read the runs' summaries in --out"
+        "--control-variate", default="none", choices=CONTROL_VARIATES,
+        help="ensemble.control_variate: the rows give this estimate, the plain one beside",
+    )  # fmt: skip
+    parser.add_argument(
+        "--controls", type=int, default=0, help="ensemble.athermal_systems (athermal_twin)"
     )
+    parser.add_argument("--start", default="end_load", choices=STARTS, help="ensemble.start")
+    experiments.add_arguments(parser, "τ")
     parser.add_argument("--out", default="results/excess_length_vs_tension")
     args = parser.parse_args(argv)
     if args.tensions is not None and min(args.tensions) <= 0:
         parser.error("--tensions: each τ must be > 0 pN (the theories compared need a pull)")
     sizes = FULL if args.full else QUICK
-    for key in ("tensions", "systems", "steps"):
+    for key in ("tensions", "steps"):
         if getattr(args, key) is None:
             setattr(args, key, sizes[key])
+    experiments.resolve(parser, args, sizes["systems"])
     return args
 
 
@@ -111,7 +131,13 @@ def scene_for(tension, args, scheme):
                 "scheme": scheme,
             },
             "solver": {"rtol": 1e-6},
-            "ensemble": {"systems": args.systems, "seed": 5},
+            "ensemble": {
+                "systems": args.systems,
+                "seed": 5,
+                "control_variate": args.control_variate,
+                "athermal_systems": args.controls,
+                "start": args.start,
+            },
             "output": {"xdmf": True},
         }
     )
@@ -146,15 +172,30 @@ def simulated(summary) -> dict:
     el = summary["excess_length"]
     unresolved = (summary.get("theory") or {}).get("unresolved_modes") or {}
     static = unresolved.get("static", float("nan"))
-    return {
+    shift = el.get("mean_with_unresolved_modes", float("nan")) - el["mean"] - static
+    row = {
+        "estimator": "plain",
         "mean": el["mean"],
         "stderr": el["stderr"],
+        "plain_mean": el["mean"],
+        "plain_stderr": el["stderr"],
         "static_stretch": -static,
-        "mean_with_unresolved_modes": el.get("mean_with_unresolved_modes", float("nan")) - static,
+        "mean_with_unresolved_modes": el["mean"] + shift,
         "systems": summary["scene"]["ensemble"]["systems"],
         "filaments": el["filaments"],
         "wall_time": summary["wall_time"],
     }
+    cv = summary.get("control_variate")
+    if cv is not None and "error" not in cv:  # the reduced estimate heads the row
+        row |= {
+            "estimator": cv["kind"],
+            "mean": cv["mean"],
+            "stderr": cv["stderr"],
+            "mean_with_unresolved_modes": cv["mean"] + shift,
+            "correlation": cv["correlation"],
+            "variance_reduction": cv["variance_reduction"],
+        }
+    return row
 
 
 def main(argv=None):
@@ -169,18 +210,23 @@ def main(argv=None):
         )
         runs += [(tau, "implicit_euler") for tau in picks]
     start = time.perf_counter()
-    for tau, scheme in runs:
+    with StopFlag() as stop:
+        experiment = experiments.ExperimentRuns(args, comm, stop)
+        summaries = [
+            experiment.summary(scene_for(tau, args, scheme), f"{scheme}_tau_{tau:g}")
+            for tau, scheme in runs
+        ]
+    if experiment.is_slice:
+        experiment.finish_slice()
+        return None
+    for (tau, scheme), summary in zip(runs, summaries, strict=True):
         scene = scene_for(tau, args, scheme)
-        folder = out / f"{scheme}_tau_{tau:g}"
-        if args.replot:
-            summary = json.loads((folder / "summary.json").read_text()) if comm.rank == 0 else None
-        else:
-            summary = run_scene(scene, folder, comm, overwrite=True)
         if comm.rank == 0:
             row = {"tension": tau, "scheme": scheme, **simulated(summary), **theories(scene)}
             rows.append(row)
             print(
-                f"τ = {tau:g} pN ({scheme}): ΔL = {row['mean_with_unresolved_modes']:.4g} ± "
+                f"τ = {tau:g} pN ({scheme}, {row['estimator']}): ΔL = "
+                f"{row['mean_with_unresolved_modes']:.4g} ± "
                 f"{row['stderr']:.2g} µm; thermal {row['thermal_continuum']:.4g}, strong-tension "
                 f"{row['strong_tension']:.4g}, valley {row['valley']:.4g} µm",
                 flush=True,

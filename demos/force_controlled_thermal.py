@@ -20,7 +20,10 @@
 # pairing buys, as an error bar per CPU-hour. With ``--antithetic`` every system also
 # runs both ways on the negated noise (``ensemble.noise_sign = -1``) and each paired
 # difference is averaged with its twin's: that cancels the cross term between the
-# thermal and the disorder displacements, in linear response exactly. Beside them:
+# thermal and the disorder displacements, in linear response exactly; what is left,
+# the realisation's own disorder ΔL, is then reduced further with that
+# realisation's exact linear-response ΔL as control variate (its ensemble mean is
+# the mode sum; ``antithetic_cv``, docs/variance_reduction.md). Beside them:
 # the athermal ensemble (static equilibria, T = 0, the same realisations), the exact
 # mode sum for the sampled ensemble (`theory.ensemble`: linear response, which at
 # these amplitudes is exact, and independent of the thermal part), the paper's
@@ -29,6 +32,10 @@
 #     .venv/bin/python demos/force_controlled_thermal.py               # quick: ~14 min, 1 core
 #     .venv/bin/mpirun -n 2 .venv/bin/python demos/force_controlled_thermal.py     # ~8 min
 #     .venv/bin/mpirun -n 8 .venv/bin/python demos/force_controlled_thermal.py --full
+#
+# As a job array: ``--systems A:B`` runs systems A … B−1 of every run (``--ensemble``
+# or the preset's size) into its own ``--out``, ``--merge DIR …`` merges the slices and
+# draws the figure, ``--resume`` continues an interrupted run (docs/cluster.md).
 #
 # Writes ``force_controlled_thermal.csv`` / ``.json`` / ``.png`` and the runs' folders.
 
@@ -41,8 +48,10 @@ from mpi4py import MPI
 
 import numpy as np
 
+from fenics_filament.analysis.control_variates import control_variate_mean
 from fenics_filament.analysis.references import athermal_reference
-from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.cli import StopFlag
+from fenics_filament.ensemble import experiments
 from fenics_filament.io.output import write_csv, write_json
 from fenics_filament.io.plots import pyplot, save_figure
 from fenics_filament.io.scene import Output, Time, load_scene
@@ -64,19 +73,20 @@ def arguments(argv=None):
     parser = argparse.ArgumentParser(description="force-controlled sets at 293 K, paired")
     parser.add_argument("--full", action="store_true", help="64 systems, 5·10⁴ steps")
     parser.add_argument("--sets", nargs="+", default=["a", "b"], choices=sorted(SETS))
-    parser.add_argument("--systems", type=int)
     parser.add_argument("--steps", type=int)
     parser.add_argument("--burn-in", type=int, dest="burn_in")
     parser.add_argument("--scheme", default="implicit_euler_gibbs")
     parser.add_argument(
         "--antithetic", action="store_true", help="also run every pair on the negated noise"
     )
+    experiments.add_arguments(parser, "set")
     parser.add_argument("--out", default="results/force_controlled_thermal")
     args = parser.parse_args(argv)
     sizes = FULL if args.full else QUICK
-    for key in ("systems", "steps", "burn_in"):
+    for key in ("steps", "burn_in"):
         if getattr(args, key) is None:
             setattr(args, key, sizes[key])
+    experiments.resolve(parser, args, sizes["systems"])
     return args
 
 
@@ -130,20 +140,13 @@ def main(argv=None):
     comm = MPI.COMM_WORLD
     out = Path(args.out)
     rows = []
-    for name in args.sets:
-        static, with_v, without_v = thermal_scenes(SETS[name], args)
-        athermal = run_scene(static, out / name / "athermal", comm, overwrite=True)
-        a = run_scene(with_v, out / name / "thermal_with_potential", comm, overwrite=True)
-        b = run_scene(without_v, out / name / "thermal_without_potential", comm, overwrite=True)
-        twins = None
-        if args.antithetic:
-            twins = [
-                run_scene(negated(scene), out / name / f"{folder}_negated", comm, overwrite=True)
-                for scene, folder in (
-                    (with_v, "thermal_with_potential"),
-                    (without_v, "thermal_without_potential"),
-                )
-            ]
+    with StopFlag() as stop:
+        experiment = experiments.ExperimentRuns(args, comm, stop)
+        runs = {name: run_set(experiment, name, args) for name in args.sets}
+    if experiment.is_slice:
+        experiment.finish_slice()
+        return None
+    for name, (static, athermal, a, b, twins) in runs.items():
         if comm.rank == 0:
             rows.append(compare(name, static, athermal, a, b, twins))
             r = rows[-1]
@@ -156,6 +159,24 @@ def main(argv=None):
     if comm.rank == 0:
         write(rows, out)
     return rows if comm.rank == 0 else None
+
+
+def run_set(experiment, name, args):
+    """(static scene, and the summaries of its athermal, with, without and negated runs)."""
+    static, with_v, without_v = thermal_scenes(SETS[name], args)
+    athermal = experiment.summary(static, f"{name}/athermal")
+    a = experiment.summary(with_v, f"{name}/thermal_with_potential")
+    b = experiment.summary(without_v, f"{name}/thermal_without_potential")
+    twins = None
+    if args.antithetic:
+        twins = [
+            experiment.summary(negated(scene), f"{name}/{folder}_negated")
+            for scene, folder in (
+                (with_v, "thermal_with_potential"),
+                (without_v, "thermal_without_potential"),
+            )
+        ]
+    return static, athermal, a, b, twins
 
 
 # ## Paired and unpaired
@@ -190,6 +211,21 @@ def compare(name, static, athermal, with_v, without_v, twins=None) -> dict:
                 np.std(anti, ddof=1) / np.sqrt(k) * np.sqrt(twin_hours)
             ),
         }
+        if k >= 3:
+            # The realisation's own linear-response ΔL as control variate of the
+            # antithetic difference: its exact ensemble mean is the mode sum.
+            x = [
+                np.mean([f["excess_length_linear_response"] for f in s["filaments"]])
+                for s in sorted(athermal["systems"], key=lambda s: s["system"])
+            ]
+            cv = control_variate_mean(anti, x, mean=reference["mean_excess_length"])
+            extra |= {
+                "antithetic_cv": cv["mean"],
+                "antithetic_cv_stderr": cv["stderr"],
+                "antithetic_cv_correlation": cv["correlation"],
+                "antithetic_cv_variance_reduction": cv["variance_reduction"],
+                "antithetic_cv_stderr_per_cpu_hour": cv["stderr"] * np.sqrt(twin_hours),
+            }
     return extra | {
         "set": name,
         "tension": static.end_tension,
@@ -238,6 +274,11 @@ def plot(rows, path):
             ("ours: 293 K, paired", r["paired"], r["paired_stderr"], "C2"),
             ("ours: 293 K, unpaired", r["paired"], r["unpaired_stderr"], "C3"),
         ]
+        if "antithetic_cv" in r:
+            entries.append(
+                ("ours: 293 K, antithetic + LR control", r["antithetic_cv"],
+                 r["antithetic_cv_stderr"], "C4")
+            )  # fmt: skip
         for i, (_label, value, err, color) in enumerate(entries):
             ax.errorbar([value * 1e5], [i], xerr=[err * 1e5], fmt="o", color=color, capsize=3)
         ax.set_yticks(range(len(entries)), [e[0] for e in entries], fontsize=8)

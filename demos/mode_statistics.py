@@ -34,6 +34,11 @@
 # Besides the spectra: the e-folding length of G (first Δ with G ≤ G(0)/e) of the
 # simulation, of linear response and of the thermal part, beside Eq. -2's ℓ̃_P.
 #
+# As a job array: ``--systems A:B`` runs systems A … B−1 of each tension (``--ensemble``
+# or the preset's size) into its own ``--out``, ``--merge DIR …`` merges the slices
+# (the snapshots are read where the slices hold them) and draws the figure,
+# ``--resume`` continues an interrupted run (docs/cluster.md).
+#
 # Writes ``mode_statistics.csv`` / ``.json`` / ``.png`` and the runs' folders.
 
 import argparse
@@ -48,7 +53,8 @@ from fenics_filament import theory
 from fenics_filament.analysis import shapes
 from fenics_filament.analysis.shapes import e_folding_length
 from fenics_filament.analysis.statistics import jackknife
-from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.cli import StopFlag
+from fenics_filament.ensemble import experiments
 from fenics_filament.io.output import write_csv, write_json
 from fenics_filament.io.plots import pyplot, save_figure
 from fenics_filament.io.scene import scene_from_mapping
@@ -61,7 +67,6 @@ def arguments(argv=None):
     parser = argparse.ArgumentParser(description="stored energy per mode, tangent correlations")
     parser.add_argument("--full", action="store_true", help="the paper's sizes (a cluster job)")
     parser.add_argument("--tensions", type=float, nargs="+")
-    parser.add_argument("--systems", type=int)
     parser.add_argument("--steps", type=int)
     parser.add_argument("--every", type=int, help="shape snapshots every k steps")
     parser.add_argument("--elements", type=int, default=400)
@@ -70,14 +75,16 @@ def arguments(argv=None):
     parser.add_argument(
         "--correlation-length", type=float, help="ξ of the potential [µm] (default the paper's 1.6)"
     )
+    experiments.add_arguments(parser, "τ")
     parser.add_argument("--out", default="results/mode_statistics")
     args = parser.parse_args(argv)
     if args.tensions is not None and min(args.tensions) <= 0:
         parser.error("--tensions: each τ must be > 0 pN (the mode theory is for a pulled filament)")
     sizes = FULL if args.full else QUICK
     for key, value in sizes.items():
-        if getattr(args, key) is None:
+        if key != "systems" and getattr(args, key) is None:
             setattr(args, key, value)
+    experiments.resolve(parser, args, sizes["systems"])
     return args
 
 
@@ -111,13 +118,14 @@ def scene_for(tension, args):
 # (filaments of one system share its realisation).
 
 
-def measure(scene, folder: Path, n_modes: int):
+def measure(scene, summary, folder: Path, n_modes: int):
     f = scene.filament
     burn = scene.time.burn_in * scene.time.dt
     per_system, correlations = [], []
     separations = np.linspace(0.0, 0.25 * f.length, 101)  # whole elements, as fine as 400 give
     for k in range(scene.ensemble.systems):
-        t, X, u, _ = shapes.read_snapshots(folder / "xdmf" / f"system_{k:04d}.h5")
+        path = experiments.system_file(summary, folder, f"xdmf/system_{k:04d}.h5")
+        t, X, u, _ = shapes.read_snapshots(path)
         keep = t > burn
         squares, corr = [], []
         for i in range(f.count):
@@ -199,13 +207,18 @@ def main(argv=None):
     comm = MPI.COMM_WORLD
     out = Path(args.out)
     results = []
-    for tau in args.tensions:
+    with StopFlag() as stop:
+        experiment = experiments.ExperimentRuns(args, comm, stop)
+        summaries = [experiment.summary(scene_for(t, args), f"tau_{t:g}") for t in args.tensions]
+    if experiment.is_slice:
+        experiment.finish_slice()
+        return None
+    for tau, summary in zip(args.tensions, summaries, strict=True):
         scene = scene_for(tau, args)
         folder = out / f"tau_{tau:g}"
-        run_scene(scene, folder, comm, overwrite=True)
         if comm.rank != 0:
             continue
-        m = measure(scene, folder, args.modes)
+        m = measure(scene, summary, folder, args.modes)
         p = predict(scene, args.modes, m["x1"], m["separation"])
         kappa = scene.filament.bending_stiffness
         L0 = scene.filament.length

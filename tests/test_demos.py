@@ -126,3 +126,34 @@ def test_long_modes_are_pinned_short_modes_free(tmp_path):
     assert abs(sums.mean() - theory[free].sum()) < 4 * sums_se, E[free] / theory[free]
     assert np.all(E[:2] - np.array(r["E_thermal"])[:2] > 4 * se[:2])
     assert abs(r["G"][0] - r["G_theory"][0]) < 4 * r["G_stderr"][0]
+
+
+def test_slices_merge_to_the_whole_run_and_no_run_is_replaced(tmp_path):
+    """demos/excess_length_vs_tension.py as a job array: systems 0:1 and 1:2 of a 2-system
+    ensemble, merged with --merge, give the whole run's ⟨ΔL⟩ and SE bit for bit; a second
+    run into a folder that holds runs is refused without --resume/--overwrite, --resume
+    refuses runs of another size (ensemble.systems), and --merge refuses slices run with
+    other options (time.steps)."""
+    from fenics_filament.errors import SceneError
+
+    sys.path.insert(0, str(ROOT / "demos"))
+    try:
+        import excess_length_vs_tension as demo
+    finally:
+        sys.path.pop(0)
+    small = ["--tensions", "10", "--steps", "60", "--elements", "30", "--grid", "3"]
+    rows, _ = demo.main([*small, "--systems", "2", "--out", str(tmp_path / "whole")])
+    for part in ("0:1", "1:2"):
+        out = str(tmp_path / f"slice_{part[0]}")
+        assert demo.main([*small, "--systems", part, "--ensemble", "2", "--out", out]) is None
+    slices = [str(tmp_path / "slice_0"), str(tmp_path / "slice_1")]
+    merged, _ = demo.main([*small, "--systems", "2", "--merge", *slices, "--out", str(tmp_path)])
+    for key in ("mean", "stderr", "mean_with_unresolved_modes", "filaments"):
+        assert merged[0][key] == rows[0][key], key
+    with pytest.raises(SceneError, match="already holds results"):
+        demo.main([*small, "--systems", "2", "--out", str(tmp_path / "whole")])
+    with pytest.raises(SceneError, match="ensemble.systems"):
+        demo.main([*small, "--systems", "3", "--resume", "--out", str(tmp_path / "whole")])
+    other = ["--steps", "80", "--systems", "2", "--overwrite", "--merge", *slices]
+    with pytest.raises(SceneError, match="time.steps"):
+        demo.main([*small, *other, "--out", str(tmp_path / "other")])

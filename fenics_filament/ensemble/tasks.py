@@ -17,6 +17,7 @@ a JSON-ready dict) and ``summarise(results)`` (rank 0, the summary's
 mode-specific part, references included).
 """
 
+import dataclasses
 import time
 
 import h5py
@@ -216,7 +217,7 @@ class BrownianTask:
     In a potential, system ``k`` may also carry a control (``ensemble.control_variate``,
     docs/variance_reduction.md): its **athermal twin** (``athermal_twin``: the static
     equilibrium at T = 0 in realisation ``k``, solved as :class:`AthermalTask` solves
-    system ``k``, with ``scene.potential`` as given) or its exact **linear response**
+    system ``k`` in the exact field) or its exact **linear response**
     ΔL (``linear_response``, theory.ensemble). With ``ensemble.athermal_systems`` = M
     the task has M systems: ``k < ensemble.systems`` Brownian with their twins,
     the others twins alone (no dynamics), so that the runner deals, stores,
@@ -233,6 +234,12 @@ class BrownianTask:
         self.systems = max(e.systems, e.athermal_systems)
         self._stepper = None
         self._twin = None
+        #: The potential of the athermal twins: the scene's, evaluated directly.
+        self.twin_potential = (
+            dataclasses.replace(scene.potential, evaluation="direct")
+            if scene.potential is not None
+            else None
+        )
         #: The scene's potential, ``evaluation = "auto"`` resolved (``brownian_evaluation``).
         self.potential = (
             brownian_evaluation(scene.potential) if scene.potential is not None else None
@@ -247,8 +254,14 @@ class BrownianTask:
         self.coupling = self._stepper.coupling
 
     def athermal_twin(self, k: int) -> dict:
-        """System ``k``'s athermal twin: ΔL per filament (end and geometric), solver, state."""
-        field = sample_field(self.scene.potential, k)
+        """System ``k``'s athermal twin: ΔL per filament (end and geometric), solver, state.
+
+        Solved in the realisation's exact field (``evaluation = "direct"``, what an
+        athermal run resolves ``auto`` to): Newton stalls on the Hermite table's
+        discontinuous curvature (measured: the paper's potential at τ = 0.1 pN, a
+        residual of 1.3e-8 pN after 50 iterations).
+        """
+        field = sample_field(self.twin_potential, k)
         if self._twin is None:
             system = FilamentSystem(self.scene.filament, self.scene.supports)
             self._twin = CoupledStaticSolver(system, field, self.scene.solver, name="twin")

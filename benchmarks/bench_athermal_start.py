@@ -1,0 +1,120 @@
+"""The burn-in an athermal start saves: end-load (straight) against athermal starts, same noise.
+
+    .venv/bin/python benchmarks/bench_athermal_start.py \\
+        [--tension 0.1] [--systems 4] [--steps 3000] [--elements 200] [--windows 15] \\
+        [--out results/bench_athermal_start]
+
+The paper's filament (L0 = 20 µm, 293 K, Δt = 0.01 s, 5 filaments per system) in
+the paper's exponential potential (the scenes of
+demos/excess_length_vs_tension.py, ``--elements`` elements). Every system runs
+twice on the same thermal noise and realisation (common random numbers), once
+from the static state of the end load (``ensemble.start = "end_load"``, today's
+start) and once from its realisation's athermal equilibrium
+(``"athermal"``). Per window of time: the ensemble mean ΔL (systems' filament
+means) of each start and their paired difference d ± SE over the systems. The
+end-load start's transient is d: ``settled`` is the start of the first window
+from which every later |d| is below 2 SE — the burn-in that start needs more
+than the athermal one (an upper bound: the athermal start has a transient too,
+of its own, which d does not show). Prints a Markdown table and writes
+``bench_athermal_start.json``.
+"""
+
+import argparse
+import time
+from pathlib import Path
+
+import dolfinx_solver  # noqa: F401  (before dolfinx)
+from mpi4py import MPI
+
+import h5py
+import numpy as np
+
+from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.io.output import write_json
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.potentials.parameters import paper_exponential_potential
+
+
+def arguments(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--tension", type=float, default=0.1)
+    parser.add_argument("--systems", type=int, default=4)
+    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--elements", type=int, default=200)
+    parser.add_argument("--windows", type=int, default=15)
+    parser.add_argument("--out", default="results/bench_athermal_start")
+    return parser.parse_args(argv)
+
+
+def scene_for(start, args):
+    return scene_from_mapping(
+        {
+            "filament": {"length": 20.0, "elements": args.elements, "count": 5, "spacing": 10.0},
+            "supports": {"right": {"type": "roller", "force": [args.tension, 0.0]}},
+            "potential": paper_exponential_potential(),
+            "time": {"dt": 0.01, "steps": args.steps, "burn_in": 0},
+            "solver": {"rtol": 1e-6},
+            "ensemble": {"systems": args.systems, "seed": 5, "start": start},
+            "output": {"xdmf": False},
+        }
+    )
+
+
+def system_series(folder: Path, systems: int) -> np.ndarray:
+    """[systems × steps] ΔL, each system's filaments averaged."""
+    out = []
+    for k in range(systems):
+        with h5py.File(folder / "timeseries" / f"system_{k:04d}.h5") as h5:
+            out.append(np.mean(h5["excess_length"][...], axis=1))
+    return np.array(out)
+
+
+def main(argv=None):
+    args = arguments(argv)
+    out = Path(args.out) / f"tau_{args.tension:g}"
+    series, walls = {}, {}
+    for start in ("end_load", "athermal"):
+        began = time.perf_counter()
+        run_scene(scene_for(start, args), out / start, MPI.COMM_SELF, overwrite=True)
+        walls[start] = time.perf_counter() - began
+        series[start] = system_series(out / start, args.systems)
+    dt, n = 0.01, args.systems
+    edges = np.linspace(0, args.steps, args.windows + 1).astype(int)
+    rows = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        end, ath = series["end_load"][:, a:b].mean(axis=1), series["athermal"][:, a:b].mean(axis=1)
+        d = end - ath
+        rows.append(
+            {
+                "t_start": a * dt,
+                "t_end": b * dt,
+                "end_load": float(end.mean()),
+                "end_load_stderr": float(end.std(ddof=1) / np.sqrt(n)),
+                "athermal": float(ath.mean()),
+                "athermal_stderr": float(ath.std(ddof=1) / np.sqrt(n)),
+                "difference": float(d.mean()),
+                "difference_stderr": float(d.std(ddof=1) / np.sqrt(n)),
+            }
+        )
+    settled = None
+    for i in range(len(rows)):
+        if all(abs(r["difference"]) < 2 * r["difference_stderr"] for r in rows[i:]):
+            settled = rows[i]["t_start"]
+            break
+    report = {"arguments": vars(args), "rows": rows, "settled": settled, "wall_time": walls}
+    write_json(Path(args.out) / f"bench_athermal_start_tau_{args.tension:g}.json", report)
+    print(f"τ = {args.tension:g} pN, {n} systems × 5 filaments, {args.elements} elements")
+    print("| t [s] | ⟨ΔL⟩ end-load start [µm] | ⟨ΔL⟩ athermal start [µm] | difference [µm] |")
+    print("|---|---|---|---|")
+    for r in rows:
+        print(
+            f"| {r['t_start']:g}–{r['t_end']:g} | {r['end_load']:.4g} ± {r['end_load_stderr']:.2g} "
+            f"| {r['athermal']:.4g} ± {r['athermal_stderr']:.2g} "
+            f"| {r['difference']:.3g} ± {r['difference_stderr']:.2g} |"
+        )
+    print(f"settled (every later |d| < 2 SE) from t = {settled} s; wall {walls}")
+    return report
+
+
+if __name__ == "__main__":
+    main()
