@@ -93,6 +93,16 @@ def _brownian(summary: dict) -> list[str]:
         f"  excess_length.stderr_thermal = {_num(el.get('stderr_thermal'), 'µm')}, "
         f"excess_length.stderr_ensemble = {_num(el.get('stderr_ensemble'), 'µm')}",
     ]
+    cv = summary.get("control_variate")
+    if cv is not None:
+        lines.append(
+            f"  control_variate.mean = {_num(cv['mean'], 'µm')} ± {_num(cv['stderr'], 'µm')} "
+            f"({cv['kind']}: ρ = {cv['correlation']:.3f}, variance_reduction = "
+            f"{cv['variance_reduction']:.3g}; {cv['pairs']} pairs, controls "
+            f"{cv['controls'] or 'exact mean'})"
+            if "error" not in cv
+            else f"  control_variate: {cv['error']}"
+        )
     theory = summary.get("theory")
     if theory is None:
         lines.append("  theory: none for this scene (a potential, or T = 0)")
