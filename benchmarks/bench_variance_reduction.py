@@ -80,6 +80,33 @@ def cost_ratio(rho, c_a, c_b):
     return 1.0 / (np.sqrt(1.0 - rho**2) + abs(rho) * np.sqrt(c_a / c_b)) ** 2
 
 
+def projection(tau, by_twin, by_lr, c_a, c_b, spread, thermal, residual, args) -> dict:
+    """CPU hours of the issue's target error at this run length, and the optimal steps.
+
+    Target: relative SE 5 % below 1 pN, 2 % from 1 pN up. Plain: n = s_y² / SE²
+    systems of c_b each; with a control, the plain cost divided by its cost ratio
+    (twin: the optimal M; linear response: 1 / (1 − ρ²), its cost ≈ 0). Optimal
+    averaged steps per system S* = √(B v / a) (docs/variance_reduction.md): B the
+    burn-in, v = (thermal variance of a system mean) · S, a the disorder variance
+    left (plain: s_y² − thermal; twin: the residual − thermal; floored at the thermal).
+    """
+    target = (0.05 if tau < 1.0 else 0.02) * by_twin["plain_mean"]
+    plain_hours = spread / target**2 * c_b / 3600.0
+    twin_ratio = cost_ratio(by_twin["correlation"], c_a, c_b)
+    averaged = args.steps - args.burn_in
+    v = thermal * averaged
+    steps = {}
+    for name, left in (("plain", spread - thermal), ("twin", residual - thermal)):
+        steps[f"optimal_steps_{name}"] = float(np.sqrt(args.burn_in * v / max(left, thermal)))
+    return {
+        "target_stderr": float(target),
+        "cpu_hours_plain": float(plain_hours),
+        "cpu_hours_twin": float(plain_hours / twin_ratio),
+        "cpu_hours_linear_response": float(plain_hours * (1 - by_lr["correlation"] ** 2)),
+        **steps,
+    }
+
+
 def measure(tau, args, out: Path) -> dict:
     scene = scene_for(tau, args)
     folder = out / f"tau_{tau:g}"
@@ -131,6 +158,7 @@ def measure(tau, args, out: Path) -> dict:
         "thermal_variance": float(thermal),
         "twin_residual_variance": float(residual),
         "tau_int_steps": float(tau_int),
+        **projection(tau, by_twin, by_lr, c_a, c_b, spread, thermal, residual, args),
     }
     return row
 
@@ -154,6 +182,15 @@ def main(argv=None):
             f"| {lr['mean']:.4g} ± {lr['stderr']:.2g} | {lr['correlation']:.3f} "
             f"| {lr['variance_reduction']:.2f} | {r['brownian_system_seconds']:.1f} "
             f"| {r['athermal_control_seconds']:.2f} |"
+        )
+    print()
+    print("| τ [pN] | target SE [µm] | CPU h plain | CPU h twin | CPU h LR | S* plain | S* twin |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(
+            f"| {r['tension']:g} | {r['target_stderr']:.2g} | {r['cpu_hours_plain']:.3g} "
+            f"| {r['cpu_hours_twin']:.3g} | {r['cpu_hours_linear_response']:.3g} "
+            f"| {r['optimal_steps_plain']:.0f} | {r['optimal_steps_twin']:.0f} |"
         )
     print(f"wrote {out / 'bench_variance_reduction.json'}")
     return rows
