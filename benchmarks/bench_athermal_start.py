@@ -13,9 +13,11 @@ start) and once from its realisation's athermal equilibrium
 (``"athermal"``). Per window of time: the ensemble mean ΔL (systems' filament
 means) of each start and their paired difference d ± SE over the systems. The
 end-load start's transient is d: ``settled`` is the start of the first window
-from which every later |d| is below 2 SE — the burn-in that start needs more
-than the athermal one (an upper bound: the athermal start has a transient too,
-of its own, which d does not show). Prints a Markdown table and writes
+from which every later |d| is below 2 SE; per filament, the two trajectories
+(same noise, same field) merge: the merge time (within 1 % of ΔL for the rest of
+the run) is the burn-in the end-load start needs more than the athermal one,
+and a filament that never merges sits in another state for the whole run.
+Prints a Markdown table and writes
 ``bench_athermal_start.json``.
 """
 
@@ -42,6 +44,9 @@ def arguments(argv=None):
     parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--elements", type=int, default=200)
     parser.add_argument("--windows", type=int, default=15)
+    parser.add_argument(
+        "--analyse", action="store_true", help="no runs: analyse the runs already in --out"
+    )
     parser.add_argument("--out", default="results/bench_athermal_start")
     return parser.parse_args(argv)
 
@@ -60,25 +65,45 @@ def scene_for(start, args):
     )
 
 
-def system_series(folder: Path, systems: int) -> np.ndarray:
-    """[systems × steps] ΔL, each system's filaments averaged."""
+def filament_series(folder: Path, systems: int) -> np.ndarray:
+    """[systems × steps × filaments] ΔL."""
     out = []
     for k in range(systems):
         with h5py.File(folder / "timeseries" / f"system_{k:04d}.h5") as h5:
-            out.append(np.mean(h5["excess_length"][...], axis=1))
+            out.append(h5["excess_length"][...])
     return np.array(out)
+
+
+def merge_times(end, ath, dt, tolerance=0.01) -> list[float | None]:
+    """Per filament: the time after which its two trajectories (same noise) stay within
+    ``tolerance`` of its mean ΔL (athermal start) of each other; None: not in the run."""
+    times = []
+    n_sys, steps, count = end.shape
+    for k in range(n_sys):
+        for i in range(count):
+            far = np.abs(end[k, :, i] - ath[k, :, i]) > tolerance * np.mean(np.abs(ath[k, :, i]))
+            last = np.flatnonzero(far)
+            if last.size and last[-1] == steps - 1:
+                times.append(None)
+            else:
+                times.append(float((last[-1] + 1) * dt) if last.size else 0.0)
+    return times
 
 
 def main(argv=None):
     args = arguments(argv)
     out = Path(args.out) / f"tau_{args.tension:g}"
-    series, walls = {}, {}
+    filaments, walls = {}, {}
     for start in ("end_load", "athermal"):
         began = time.perf_counter()
-        run_scene(scene_for(start, args), out / start, MPI.COMM_SELF, overwrite=True)
-        walls[start] = time.perf_counter() - began
-        series[start] = system_series(out / start, args.systems)
+        if not args.analyse:
+            run_scene(scene_for(start, args), out / start, MPI.COMM_SELF, overwrite=True)
+        walls[start] = None if args.analyse else time.perf_counter() - began
+        filaments[start] = filament_series(out / start, args.systems)
+    series = {start: f.mean(axis=2) for start, f in filaments.items()}
     dt, n = 0.01, args.systems
+    merged = merge_times(filaments["end_load"], filaments["athermal"], dt)
+    done = [t for t in merged if t is not None]
     edges = np.linspace(0, args.steps, args.windows + 1).astype(int)
     rows = []
     for a, b in zip(edges[:-1], edges[1:], strict=True):
@@ -101,7 +126,16 @@ def main(argv=None):
         if all(abs(r["difference"]) < 2 * r["difference_stderr"] for r in rows[i:]):
             settled = rows[i]["t_start"]
             break
-    report = {"arguments": vars(args), "rows": rows, "settled": settled, "wall_time": walls}
+    report = {
+        "arguments": vars(args),
+        "rows": rows,
+        "settled": settled,
+        "merge_times": merged,
+        "merge_time_median": float(np.median(done)) if done else None,
+        "merge_time_max": max(done) if done else None,
+        "never_merged": len(merged) - len(done),
+        "wall_time": walls,
+    }
     write_json(Path(args.out) / f"bench_athermal_start_tau_{args.tension:g}.json", report)
     print(f"τ = {args.tension:g} pN, {n} systems × 5 filaments, {args.elements} elements")
     print("| t [s] | ⟨ΔL⟩ end-load start [µm] | ⟨ΔL⟩ athermal start [µm] | difference [µm] |")
@@ -113,6 +147,10 @@ def main(argv=None):
             f"| {r['difference']:.3g} ± {r['difference_stderr']:.2g} |"
         )
     print(f"settled (every later |d| < 2 SE) from t = {settled} s; wall {walls}")
+    print(
+        f"trajectories merged (within 1 % of ΔL, same noise): {len(done)} of {len(merged)} "
+        f"filaments, median {report['merge_time_median']} s, max {report['merge_time_max']} s"
+    )
     return report
 
 
