@@ -47,6 +47,7 @@ def arguments(argv=None):
     parser.add_argument(
         "--analyse", action="store_true", help="no runs: analyse the runs already in --out"
     )
+    parser.add_argument("--resume", action="store_true", help="continue the runs in --out")
     parser.add_argument("--out", default="results/bench_athermal_start")
     return parser.parse_args(argv)
 
@@ -97,7 +98,10 @@ def main(argv=None):
     for start in ("end_load", "athermal"):
         began = time.perf_counter()
         if not args.analyse:
-            run_scene(scene_for(start, args), out / start, MPI.COMM_SELF, overwrite=True)
+            run_scene(
+                scene_for(start, args), out / start, MPI.COMM_SELF,
+                resume=args.resume, overwrite=not args.resume,
+            )  # fmt: skip
         walls[start] = None if args.analyse else time.perf_counter() - began
         filaments[start] = filament_series(out / start, args.systems)
     series = {start: f.mean(axis=2) for start, f in filaments.items()}

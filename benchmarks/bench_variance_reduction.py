@@ -51,6 +51,7 @@ def arguments(argv=None):
     parser.add_argument(
         "--analyse", action="store_true", help="no runs: analyse the runs already in --out"
     )
+    parser.add_argument("--resume", action="store_true", help="continue the runs in --out")
     parser.add_argument("--out", default="results/bench_variance_reduction")
     return parser.parse_args(argv)
 
@@ -113,7 +114,9 @@ def measure(tau, args, out: Path) -> dict:
     if args.analyse:
         summary = json.loads((folder / "summary.json").read_text())
     else:
-        summary = run_scene(scene, folder, MPI.COMM_SELF, overwrite=True)
+        summary = run_scene(
+            scene, folder, MPI.COMM_SELF, resume=args.resume, overwrite=not args.resume
+        )
     n = args.systems
     stored = [
         json.loads((folder / "systems" / f"system_{k:04d}.json").read_text())

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from fenics_filament.ensemble.runner import run_scene
+from fenics_filament.ensemble.tasks import TWIN_ATOL
 from fenics_filament.errors import SceneError
 from fenics_filament.io.scene import scene_from_mapping
 
@@ -46,13 +47,18 @@ def stored(out, k):
 
 def test_the_twin_is_the_athermal_task_and_the_summary_carries_both_estimates(tmp_path):
     """4 Brownian systems with their athermal twins, 6 athermal controls in all: system k's
-    twin ΔL equals system k of an athermal run of the same realisations (to 1e-12); the
+    twin ΔL equals system k of an athermal run of the same realisations with the twin's
+    Newton settings (to 1e-12); the
     summary gives the control-variate estimate beside the plain one (the same number as
     ``excess_length.mean``), with ρ, β, the reduction, n = 4 pairs and M = 6 controls."""
     brownian = scene({"control_variate": "athermal_twin", "athermal_systems": 6})
     summary = run_scene(brownian, tmp_path / "brownian", MPI.COMM_SELF)
     static = scene_from_mapping(
-        {**{k: v for k, v in BASE.items() if k != "time"}, "ensemble": {"systems": 6}}
+        {
+            **{k: v for k, v in BASE.items() if k != "time"},
+            "ensemble": {"systems": 6},
+            "solver": {"atol": TWIN_ATOL},  # the twin's Newton settings
+        }
     )
     athermal = run_scene(static, tmp_path / "athermal", MPI.COMM_SELF)
     for k in range(6):

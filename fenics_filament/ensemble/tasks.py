@@ -35,7 +35,7 @@ from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.system import FilamentSystem, filament_results
 from fenics_filament.io.field_output import write_field_outputs
 from fenics_filament.io.output import BeamWriter
-from fenics_filament.io.scene import Scene, brownian_solver
+from fenics_filament.io.scene import Scene, Solver, brownian_solver
 from fenics_filament.physics.athermal import (
     CoupledStaticSolver,
     linear_response_excess_lengths,
@@ -206,6 +206,19 @@ def brownian_stepper(
     )
 
 
+#: Residual norm [pN] at which an athermal twin counts as converged, at least. Measured
+#: (the paper's filament and potential, 200 elements, mip tangent): at τ = 0.1 and
+#: 0.01 pN Newton's residual stalls at 0.9–1.3e-8 pN in some realisations, so the
+#: scene's default atol (1e-12) ends the run; at 1e-7 pN they converge. A twin needs
+#: no more: any deterministic function of the realisation is an unbiased control.
+TWIN_ATOL = 1e-7
+
+
+def twin_solver(scene: Scene) -> Solver:
+    """The Newton settings of an athermal twin: ``solver`` with atol >= :data:`TWIN_ATOL`."""
+    return dataclasses.replace(scene.solver, atol=max(scene.solver.atol, TWIN_ATOL))
+
+
 class BrownianTask:
     """Brownian trajectories: system ``k`` runs ``time.steps`` steps of its own noise.
 
@@ -217,7 +230,7 @@ class BrownianTask:
     In a potential, system ``k`` may also carry a control (``ensemble.control_variate``,
     docs/variance_reduction.md): its **athermal twin** (``athermal_twin``: the static
     equilibrium at T = 0 in realisation ``k``, solved as :class:`AthermalTask` solves
-    system ``k`` in the exact field) or its exact **linear response**
+    system ``k``, in the exact field and with :func:`twin_solver`) or its exact **linear response**
     ΔL (``linear_response``, theory.ensemble). With ``ensemble.athermal_systems`` = M
     the task has M systems: ``k < ensemble.systems`` Brownian with their twins,
     the others twins alone (no dynamics), so that the runner deals, stores,
@@ -254,17 +267,16 @@ class BrownianTask:
         self.coupling = self._stepper.coupling
 
     def athermal_twin(self, k: int) -> dict:
-        """System ``k``'s athermal twin: ΔL per filament (end and geometric), solver, state.
+        """System ``k``'s athermal twin: ΔL per filament (end and geometric) and the solver's
+        statistics; its state stays in ``self._twin.system`` (the athermal start).
 
         Solved in the realisation's exact field (``evaluation = "direct"``, what an
-        athermal run resolves ``auto`` to): Newton stalls on the Hermite table's
-        discontinuous curvature (measured: the paper's potential at τ = 0.1 pN, a
-        residual of 1.3e-8 pN after 50 iterations).
+        athermal run resolves ``auto`` to) with :func:`twin_solver`'s Newton settings.
         """
         field = sample_field(self.twin_potential, k)
         if self._twin is None:
             system = FilamentSystem(self.scene.filament, self.scene.supports)
-            self._twin = CoupledStaticSolver(system, field, self.scene.solver, name="twin")
+            self._twin = CoupledStaticSolver(system, field, twin_solver(self.scene), name="twin")
         stats = self._twin.solve(field)
         filaments = filament_results(self._twin.system)
         return {
@@ -279,7 +291,7 @@ class BrownianTask:
         if e.control_variate == "athermal_twin" or e.start == "athermal":
             out["athermal_twin"] = self.athermal_twin(k)
         if e.control_variate == "linear_response":
-            field = sample_field(self.scene.potential, k)
+            field = sample_field(self.twin_potential, k)  # its amplitudes, no table
             out["linear_response"] = linear_response_excess_lengths(field, self.scene)
         return out
 
