@@ -3,13 +3,15 @@ r"""What the ensemble runner runs: one task per kind of scene, one result per sy
 A task turns the physics (:mod:`fenics_filament.physics`) into per-system
 results and an ensemble summary; the runner (:mod:`fenics_filament.ensemble.runner`)
 deals its systems over MPI ranks, stores each finished system, checkpoints,
-resumes and gathers. Three tasks, chosen by :func:`task_for`:
+resumes and gathers. Four tasks, chosen by :func:`task_for`:
 
 - :class:`StaticTask`: no ``[time]``, no potential — one static equilibrium;
 - :class:`AthermalTask`: no ``[time]``, a potential — system ``k`` is the
   static equilibrium in realisation ``k`` (T = 0, "thermal part absent");
 - :class:`BrownianTask`: a ``[time]`` section — system ``k`` is one Brownian
   trajectory, with or without a potential (realisation ``k``).
+- :class:`~fenics_filament.ensemble.equilibrium.EquilibriumTask`: a ``[sampling]``
+  section — system ``k`` sampled exactly from the FE Gibbs law (realisation ``k``).
 
 Every task has ``systems`` (how many), ``units(k)`` (progress units of one
 system: its time steps, or 1), ``run(k, ctx)`` (the result of system ``k``,
@@ -47,6 +49,10 @@ class Interrupted(Exception):
 
 def task_for(scene: Scene, out):
     """The task a scene asks for."""
+    if scene.sampling is not None:
+        from fenics_filament.ensemble.equilibrium import EquilibriumTask  # imports this module
+
+        return EquilibriumTask(scene, out)
     if scene.is_static and scene.potential is None:
         return StaticTask(scene, out)
     if scene.is_static:

@@ -199,6 +199,66 @@ def _athermal(summary: dict) -> list[str]:
     return lines
 
 
+def _equilibrium(summary: dict) -> list[str]:
+    """The equilibrium sampler's result: ⟨ΔL⟩, the references, its mixing diagnostics."""
+    el = summary["excess_length"]
+    which = "stderr_ensemble" if el.get("ensemble_samples", 0) > 1 else "stderr_thermal"
+    lines = [
+        f"  ⟨ΔL⟩ = {_num(el['mean'], 'µm')} ± {_num(el['stderr'], 'µm')}  "
+        f"(± is excess_length.stderr = {which}, over {el.get('ensemble_samples')} "
+        f"ensemble samples; {el.get('filaments')} filaments, "
+        f"{el.get('averaged_samples')} recorded proposals each)",
+        f"  excess_length.stderr_thermal = {_num(el.get('stderr_thermal'), 'µm')}, "
+        f"excess_length.stderr_ensemble = {_num(el.get('stderr_ensemble'), 'µm')}",
+    ]
+    theory = summary.get("theory") or {}
+    if "chain_gibbs" in theory:
+        lines.append(
+            f"  theory.chain_gibbs = {_num(theory['chain_gibbs'], 'µm')}: deviation "
+            f"{_dev(theory.get('deviation_in_stderr'))} (theory.deviation_in_stderr, in "
+            "units of excess_length.stderr_thermal)"
+        )
+    if "mean_with_unresolved_modes" in el:
+        compare = (
+            f"; compare with theory.continuum = {_num(theory['continuum'], 'µm')}"
+            if "continuum" in theory
+            else ""
+        )
+        lines.append(
+            "  excess_length.mean_with_unresolved_modes = "
+            f"{_num(el['mean_with_unresolved_modes'], 'µm')} (+ the modes the mesh does "
+            f"not carry, theory.unresolved_modes{compare})"
+        )
+    acc, tau, rhat = summary["acceptance"], summary["tau_int"], summary["rhat"]
+    line = (
+        f"  acceptance.mean = {acc['mean']:.3f} (min {acc['min']:.3f}), tau_int.max = "
+        f"{_num(tau['max'])} proposals, rhat.max = {_num(rhat['max'])}"
+    )
+    swaps = summary.get("swap_acceptance")
+    if swaps:
+        line += f", swap_acceptance.min = {swaps['min']:.3f} ({summary['replicas']} replicas)"
+    lines.append(line)
+    if "potential_evaluation" in summary:
+        lines.append(f"  potential_evaluation = {summary['potential_evaluation']}")
+    above = el.get("filaments_above_rhat", 0)
+    if above:
+        lines.append(
+            f"  WARNING excess_length.filaments_above_rhat = {above} of {el.get('filaments')}: "
+            f"split R-hat above {rhat['warning_above']} (chains, or the halves of a chain, "
+            "disagree): the chains have not mixed, so ⟨ΔL⟩ and its error bar are not the "
+            "equilibrium's; more sampling.samples, sampling.replicas (tempering) or chains = 2"
+        )
+    bad = el.get("filaments_without_plateau", 0)
+    if bad:
+        lines.append(
+            f"  WARNING excess_length.filaments_without_plateau = {bad} of "
+            f"{el.get('filaments')}: their block-averaging error had not plateaued, so "
+            "excess_length.stderr_thermal is unreliable (the error bar too small); raise "
+            "sampling.samples"
+        )
+    return lines
+
+
 def _static(summary: dict) -> list[str]:
     lines = []
     for i, f in enumerate(summary.get("filaments", [])):
@@ -226,6 +286,8 @@ def result_block(summary: dict, out) -> str:
         lines += _athermal(summary)
     elif mode == "static":
         lines += _static(summary)
+    elif mode == "equilibrium":
+        lines += _equilibrium(summary)
     for note in (summary.get("notes") or {}).values():
         lines.append(f"  note: {note}")
     wall = summary.get("wall_time")
@@ -233,6 +295,7 @@ def result_block(summary: dict, out) -> str:
         ranks = summary.get("ranks", 1)
         lines.append(f"  wall time {wall:.1f} s on {ranks} rank{'s' if ranks != 1 else ''}")
     files = {"brownian": ["systems/", "timeseries/ (ΔL series, HDF5)"], "athermal": ["systems/"]}
+    files["equilibrium"] = files["brownian"]
     if "merged_from" in summary:
         files = {}  # the per-system files stay in the slices
         lines.append(f"  merged from {', '.join(summary['merged_from'])}")

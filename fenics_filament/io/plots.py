@@ -12,6 +12,8 @@ content (passed in), the HDF5 time series and the stored system results of
 - athermal runs: ``excess_length.png`` — a histogram of the per-filament
   geometric ΔL against the ensemble mean ± SE and the exact mean
   ``theory.mean_excess_length`` (the paper's printed limit named in the legend);
+- equilibrium runs: ``excess_length.png`` as for Brownian runs, over the recorded
+  proposals of chain 0 (its time series hold only those);
 - static runs: ``shape.png`` — the deformed centrelines (from
   ``systems/system_0000.json``) over the straight reference, magnified when
   the deflection is small (factor in the legend).
@@ -88,7 +90,7 @@ def _read_series(out: Path, systems: list[int]):
     return series
 
 
-def brownian_figure(summary: dict, out: Path) -> Path | None:
+def brownian_figure(summary: dict, out: Path, xlabel: str = "t [s]") -> Path | None:
     scene = summary.get("scene", {})
     burn = int((scene.get("time") or {}).get("burn_in", 0))
     systems = [s["system"] for s in summary.get("systems", [])]
@@ -130,7 +132,7 @@ def brownian_figure(summary: dict, out: Path) -> Path | None:
         hist.axhline(value, color=c, ls="--", lw=1.5)
     n_filaments = stacked.shape[1]
     ax.set(
-        xlabel="t [s]",
+        xlabel=xlabel,
         ylabel="ΔL [µm]",
         title=f"excess length, {drawn} of {n_filaments} filaments shown",
     )
@@ -210,7 +212,17 @@ def static_figure(summary: dict, out: Path) -> Path | None:
     return save_figure(fig, out / "shape.png")
 
 
-FIGURES = {"brownian": brownian_figure, "athermal": athermal_figure, "static": static_figure}
+def equilibrium_figure(summary: dict, out: Path) -> Path | None:
+    """An equilibrium run's ``excess_length.png``: the Brownian figure over proposals."""
+    return brownian_figure(summary, out, xlabel="proposal after burn-in (chain 0)")
+
+
+FIGURES = {
+    "brownian": brownian_figure,
+    "athermal": athermal_figure,
+    "static": static_figure,
+    "equilibrium": equilibrium_figure,
+}
 
 
 def write_run_figures(summary: dict, out) -> list[Path]:

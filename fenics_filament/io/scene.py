@@ -169,6 +169,24 @@ class Time:
 
 
 @dataclass(frozen=True)
+class Sampling:
+    """The exact equilibrium sampler (docs/sampling.md; absent: no equilibrium run).
+
+    Per filament: ``chains`` pCNL chains (1, or 2: from the straight state and from
+    the athermal equilibrium of the realisation), each ``burn_in`` proposals (the
+    step δ adapted) then ``samples`` recorded ones; ``replicas`` > 1: replica
+    exchange in the potential amplitude; ``step``: a fixed δ in (0, 4] instead of
+    the adapted one.
+    """
+
+    samples: int = 20000
+    burn_in: int = 2000
+    replicas: int = 1
+    step: float | None = None
+    chains: int = 1
+
+
+@dataclass(frozen=True)
 class Solver:
     """Newton (PETSc SNES) settings."""
 
@@ -210,13 +228,15 @@ class Scene:
     potential: PotentialParameters | None = None
     drag: Drag = field(default_factory=Drag)
     time: Time | None = None
+    sampling: Sampling | None = None
     solver: Solver = field(default_factory=Solver)
     ensemble: Ensemble = field(default_factory=Ensemble)
     output: Output = field(default_factory=Output)
 
     @property
     def is_static(self) -> bool:
-        return self.time is None
+        """No [time] and no [sampling] section: a static (or athermal) solve."""
+        return self.time is None and self.sampling is None
 
     @property
     def end_tension(self) -> float | None:
@@ -326,6 +346,31 @@ def _parse_simple(cls, table: dict, prefix: str, checks: dict):
     return cls(**kw)
 
 
+def _parse_sampling(table: dict) -> Sampling:
+    table = {k: v for k, v in table.items() if v is not None}  # a recorded scene's step = None
+    sampling = _parse_simple(
+        Sampling,
+        table,
+        "sampling",
+        {
+            "samples": validate.positive_integer,
+            "burn_in": validate.non_negative_integer,
+            "replicas": validate.positive_integer,
+            "step": validate.positive,
+            "chains": validate.positive_integer,
+        },
+    )
+    if sampling.step is not None and sampling.step > 4.0:
+        raise SceneError("sampling.step", f"must lie in (0, 4] (got {sampling.step})")
+    if sampling.chains > 2:
+        raise SceneError(
+            "sampling.chains",
+            f"must be 1 or 2 (got {sampling.chains}): the straight start, and the athermal "
+            "equilibrium",
+        )
+    return sampling
+
+
 def _parse_potential(table: dict):
     return PotentialParameters.from_mapping(table)
 
@@ -337,6 +382,7 @@ SECTIONS = (
     "potential",
     "drag",
     "time",
+    "sampling",
     "solver",
     "ensemble",
     "output",
@@ -381,6 +427,7 @@ def scene_from_mapping(data: dict) -> Scene:
         )
         if time.burn_in >= time.steps:
             raise SceneError("time.burn_in", f"must be < time.steps ({time.steps})")
+    sampling = _parse_sampling(tables["sampling"]) if "sampling" in tables else None
     solver = _parse_simple(
         Solver,
         tables.get("solver", {}),
@@ -423,6 +470,7 @@ def scene_from_mapping(data: dict) -> Scene:
         potential=potential,
         drag=drag,
         time=time,
+        sampling=sampling,
         solver=solver,
         ensemble=ensemble,
         output=output,
@@ -476,7 +524,7 @@ def brownian_solver(scene: Scene) -> Solver:
     at the main job's Δt for a ⟨ΔL⟩ change of 1.4e-4 of its error bar).
     """
     params = scene.solver
-    if scene.is_static or scene.environment.temperature <= 0 or params.xtol_thermal <= 0:
+    if scene.time is None or scene.environment.temperature <= 0 or params.xtol_thermal <= 0:
         return params
     xtol = max(params.xtol, params.xtol_thermal * tangent_step(scene))
     return dataclasses.replace(params, xtol=xtol)
@@ -484,7 +532,7 @@ def brownian_solver(scene: Scene) -> Solver:
 
 def _check_step_size(scene: Scene) -> None:
     """Refuse an exact-at-any-Δt scheme whose steps turn the tangent beyond what Newton follows."""
-    if scene.is_static or scene.time.scheme == "implicit_euler":
+    if scene.time is None or scene.time.scheme == "implicit_euler":
         return
     if scene.environment.temperature <= 0:
         return
@@ -507,7 +555,9 @@ def _check_step_size(scene: Scene) -> None:
 
 def _check_consistency(scene: Scene, tables: dict) -> None:
     """Checks that involve more than one section; nothing set may be silently ignored."""
-    if scene.is_static:
+    if scene.sampling is not None:
+        _check_sampling(scene, tables)
+    elif scene.is_static:
         if "drag" in tables:
             raise SceneError("drag", "drag acts only in a Brownian run: add a [time] section")
         if scene.output.every > 0:
@@ -538,6 +588,28 @@ def _check_consistency(scene: Scene, tables: dict) -> None:
         f = scene.filament
         x0, y0 = f.origin
         scene.potential.check_covers(x0, x0 + f.length, y0, y0 + (f.count - 1) * f.spacing)
+
+
+def _check_sampling(scene: Scene, tables: dict) -> None:
+    """An equilibrium scene: no time stepping, T > 0, supports the sampler has a closed form for."""
+    from fenics_filament.sampling.chain import check_supports  # numpy only
+
+    if scene.time is not None:
+        raise SceneError("sampling", "[sampling] (an equilibrium run) excludes [time]")
+    if "drag" in tables:
+        raise SceneError("drag", "drag acts only in a Brownian run: [sampling] has no dynamics")
+    if scene.output.every > 0:
+        raise SceneError("output.every", "XDMF time series need a [time] section")
+    if scene.ensemble.noise_sign != 1:
+        raise SceneError("ensemble.noise_sign", "the antithetic noise is a Brownian run's")
+    T = scene.environment.temperature
+    if T <= 0:
+        raise SceneError("environment.temperature", f"the sampler needs T > 0 (got {T})")
+    if scene.sampling.replicas > 1 and scene.potential is None:
+        raise SceneError(
+            "sampling.replicas", "replica exchange scales the potential: it needs a [potential]"
+        )
+    check_supports(scene.supports, scene.end_tension, scene.filament.length, thermal_energy(T))
 
 
 def load_scene(path: str | Path) -> Scene:
