@@ -21,7 +21,11 @@ RHAT_WARNING = 1.05
 
 
 def gelman_rubin(chains) -> float:
-    """Split R̂ of equally long chains (rows of ``chains``); NaN below 4 samples per chain."""
+    """Split R̂ of equally long chains (rows of ``chains``).
+
+    NaN below 4 samples per chain or when every half is one constant; infinite when
+    the halves are constant but differ (chains stuck in different states).
+    """
     chains = np.atleast_2d(np.asarray(chains, dtype=float))
     n = chains.shape[1] // 2
     if n < 2:
@@ -29,8 +33,8 @@ def gelman_rubin(chains) -> float:
     halves = np.concatenate([chains[:, :n], chains[:, n : 2 * n]])
     within = float(np.mean(np.var(halves, axis=1, ddof=1)))
     between = float(np.var(np.mean(halves, axis=1), ddof=1))  # B / n
-    if within <= 0:
-        return float("nan")
+    if within <= 0:  # constant halves
+        return float("inf") if between > 0 else float("nan")
     return float(np.sqrt(((n - 1) / n * within + between) / within))
 
 
