@@ -194,3 +194,29 @@ def test_refused_supports_name_the_field():
         ReissnerChain(slack.filament, slack.supports, kT)
     fine = dataclasses.replace(slack.supports.right, force=(1.0, 0.0))
     ReissnerChain(slack.filament, dataclasses.replace(slack.supports, right=fine), kT)
+
+
+def test_athermal_start_is_a_stationary_point_of_the_samplers_energy(tmp_path):
+    """The second chain's start, the FE athermal equilibrium in realisation 0 (Newton's
+    static solve), mapped to (θ, Γ): the gradient of the sampler's U along the roller's
+    slice vanishes there to 1e-6 of the potential's gradient alone (measured 1e-8)."""
+    from fenics_filament.ensemble.equilibrium import EquilibriumTask
+
+    potential = paper_exponential_potential(length=4.0, count=2, spacing=3.0, seed=4)
+    table = {
+        "filament": {"length": 4.0, "elements": 20, "count": 2, "spacing": 3.0},
+        "supports": {"right": {"type": "roller", "force": [0.5, 0.0]}},
+        "potential": potential,
+        "sampling": {"samples": 10, "chains": 2},
+    }
+    scene = scene_from_mapping(table)
+    task = EquilibriumTask(scene, tmp_path)
+    field = sample_field(task.potential, 0)
+    for i, nodal in enumerate(task._athermal_states(field)):
+        chain = task._chain(i, field)
+        z, R = chain.constrain(chain.from_fe_state(nodal))
+        assert np.allclose(chain.fe_state(z), nodal, rtol=0, atol=1e-12)
+        _, _, g_mech, g_pot, _, g_y = chain.energy_gradient(z)
+        g = g_mech + g_pot
+        along_slice = g - (g @ chain.angles) * g_y / R
+        assert np.max(np.abs(along_slice)) < 1e-6 * np.max(np.abs(g_pot)), i

@@ -166,3 +166,14 @@ def test_one_and_two_ranks_agree(full):
     two = _summary(tmp / "two")
     assert two == _summary(tmp / "full")
     assert sorted({f["system"] for f in two["filaments"]}) == [0, 1, 2]
+
+
+def test_console_warns_when_the_chains_have_not_mixed(full):
+    tmp, run = full
+    summary = json.loads((tmp / "full" / "summary.json").read_text())
+    assert "filaments_above_rhat =" not in run.stdout  # this run's chains agree (R̂ ≤ 1.05)
+    el = summary["excess_length"]
+    el["filaments_above_rhat"], el["filaments_without_plateau"] = 2, 1
+    text = result_block(summary, "full")
+    assert "WARNING excess_length.filaments_above_rhat = 2 of 6" in text
+    assert "WARNING excess_length.filaments_without_plateau = 1 of 6" in text
