@@ -212,8 +212,8 @@ def test_athermal_start_is_a_stationary_point_of_the_samplers_energy(tmp_path):
     scene = scene_from_mapping(table)
     task = EquilibriumTask(scene, tmp_path)
     field = sample_field(task.potential, 0)
-    for i, nodal in enumerate(task._athermal_states(field)):
-        chain = task._chain(i, field)
+    for i, nodal in enumerate(task.athermal_states(field)):
+        chain = task.filament_chain(i, field)
         z, R = chain.constrain(chain.from_fe_state(nodal))
         assert np.allclose(chain.fe_state(z), nodal, rtol=0, atol=1e-12)
         _, _, g_mech, g_pot, _, g_y = chain.energy_gradient(z)

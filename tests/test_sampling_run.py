@@ -177,3 +177,16 @@ def test_console_warns_when_the_chains_have_not_mixed(full):
     text = result_block(summary, "full")
     assert "WARNING excess_length.filaments_above_rhat = 2 of 6" in text
     assert "WARNING excess_length.filaments_without_plateau = 1 of 6" in text
+
+
+def test_main_equilibrium_scene_is_the_main_job_sampled():
+    """demos/scenes/main_equilibrium.toml: the main job's filaments and loads, [sampling]
+    in place of [time] (docs/sampling.md measures it)."""
+    from fenics_filament.io.scene import load_scene, main_scene
+
+    path = Path(__file__).parents[1] / "demos" / "scenes" / "main_equilibrium.toml"
+    scene, main = load_scene(path), main_scene()
+    assert scene.time is None and scene.sampling.samples == 10000
+    same = ("filament", "supports", "environment", "potential")
+    assert all(getattr(scene, f) == getattr(main, f) for f in same)
+    assert scene.ensemble == main.ensemble

@@ -70,16 +70,18 @@ class EquilibriumTask:
 
     # ------------------------------------------------------------ one system
 
-    def _chain(self, index, field) -> ReissnerChain:
+    def filament_chain(self, index, field) -> ReissnerChain:
+        """The sampler's chain of filament ``index`` in ``field`` (None: no potential)."""
         f, supports = self.scene.filament, self.scene.supports
         return ReissnerChain(f, supports, self.kT, index=index, field=field)
 
-    def _gaussian(self, chain) -> GaussianReference:
-        if self._reference is None:  # the same harmonic chain for every filament and system
+    def reference_gaussian(self, chain) -> GaussianReference:
+        """The harmonic reference (factored once: the same for every filament and system)."""
+        if self._reference is None:
             self._reference = GaussianReference(*chain.harmonic_reference())
         return self._reference
 
-    def _athermal_states(self, field) -> list[np.ndarray]:
+    def athermal_states(self, field) -> list[np.ndarray]:
         """Nodal (u_x, u_y, θ) of each filament at the athermal equilibrium in ``field``."""
         from fenics_filament.fe.system import FilamentSystem
         from fenics_filament.physics.athermal import CoupledStaticSolver
@@ -101,13 +103,13 @@ class EquilibriumTask:
         field = sample_field(self.potential, k) if self.potential is not None else None
         starts = None
         if sampling.chains > 1 and field is not None:
-            starts = self._athermal_states(field)
+            starts = self.athermal_states(field)
         scales = amplitude_ladder(sampling.replicas)
         series = np.empty((sampling.chains, sampling.samples, scene.filament.count))
         filaments = []
         for i in range(scene.filament.count):
-            chain = self._chain(i, field)
-            reference = self._gaussian(chain)
+            chain = self.filament_chain(i, field)
+            reference = self.reference_gaussian(chain)
             runs = []
             for c in range(sampling.chains):
                 x0 = reference.mean if c == 0 or starts is None else chain.from_fe_state(starts[i])
