@@ -108,6 +108,7 @@ def sample(args) -> list[dict]:
                 **stats,
                 "acceptance": acceptance,
                 "swap_acceptance_min": min((min(s) for s in swaps if s), default=None),
+                "swap_acceptance": swaps,
                 "cpu_per_proposal": per,
                 "cost_per_effective_sample": 2 * stats["tau_int"] * per,
             }

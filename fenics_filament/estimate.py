@@ -48,6 +48,11 @@ so, per rank:
   :data:`REFERENCE_SECONDS_PER_N2` × n² of time (0.17 s at 400 elements,
   14 s at 4 000); skipped beyond ``theory.thermal.MAX_CHAIN_DOFS`` unknowns.
 
+An equilibrium run (``[sampling]``, docs/sampling.md) is modelled by its measured
+start-up (:data:`BASE_BYTES`, the thermal reference included), the system and the
+recorded ΔL, and :data:`SECONDS_PER_ELEMENT_PROPOSAL` per element, proposal, chain
+and replica.
+
 The memory estimate is conservative by design (the guard refuses only when
 it exceeds what is free; it does not reserve anything). **The time estimate
 is rough** (± a factor 2–3: Newton iterations per step depend on the
@@ -76,6 +81,12 @@ MB = 1024**2
 
 #: Start-up memory of one rank [bytes]: Python, dolfinx, PETSc, compiled forms.
 BASE_BYTES = {"static": 160 * MB, "athermal": 180 * MB, "brownian": 200 * MB}
+#: An equilibrium run (``[sampling]``): peak RSS 214 MB for the main job's five filaments
+#: of 400 elements sampled 10 500 proposals each, the thermal reference included.
+BASE_BYTES["equilibrium"] = 210 * MB
+
+#: Time of one sampler proposal per element [s] (docs/sampling.md: 0.57–0.63 ms at 400).
+SECONDS_PER_ELEMENT_PROPOSAL = 1.5e-6
 
 #: Memory per element of a rank's system [bytes] (measured slope 1.6–1.9 kB).
 BYTES_PER_ELEMENT = 1900
@@ -165,7 +176,8 @@ def _evaluation(scene) -> str | None:
         return None
     if p.evaluation != "auto":
         return p.evaluation
-    return brownian_evaluation(p).evaluation if scene.time is not None else "direct"
+    dynamic = scene.time is not None or scene.sampling is not None
+    return brownian_evaluation(p).evaluation if dynamic else "direct"
 
 
 def _potential_bytes(scene, evaluation: str | None) -> float:
@@ -189,8 +201,11 @@ def estimate(scene, ranks: int = 1) -> Estimate:
     """The rough cost of ``scene`` on ``ranks`` ranks (pure; model in the module doc)."""
     f = scene.filament
     elements = f.elements * f.count
+    sampling = scene.sampling
     if scene.time is not None:
         mode, systems, steps = "brownian", scene.ensemble.systems, scene.time.steps
+    elif sampling is not None:
+        mode, systems, steps = "equilibrium", scene.ensemble.systems, 0
     elif scene.potential is not None:
         mode, systems, steps = "athermal", scene.ensemble.systems, 0
     else:
@@ -211,6 +226,10 @@ def estimate(scene, ranks: int = 1) -> Estimate:
             nodes = (f.elements + 1) * f.count
             per_step += SECONDS_PER_NODE_MODE_STEP * nodes * sum(scene.potential.modes)
         seconds = per_step * steps * busiest
+    elif mode == "equilibrium":
+        proposals = (sampling.burn_in + sampling.samples) * sampling.chains * sampling.replicas
+        parts["ΔL series"] = 8.0 * sampling.samples * sampling.chains * f.count
+        seconds = SECONDS_PER_ELEMENT_PROPOSAL * elements * proposals * busiest
     else:
         seconds = SECONDS_PER_ELEMENT_SOLVE * elements * busiest
     n = 3.0 * (f.elements + 1)
