@@ -15,6 +15,7 @@ DEMOS = {
     "athermal_ensemble.py": ["--systems", "4"],
     "brownian_filament.py": [],
     "elastica.py": ["--elements", "40"],
+    "equilibrium_sampler.py": ["--samples", "300", "--replicas", "2"],
     "excess_length_vs_tension.py": [
         *("--tensions", "1", "10", "--systems", "2", "--steps", "250", "--elements", "60"),
         *("--grid", "4"),
