@@ -280,7 +280,7 @@ def _run(args) -> int:
     task = task_for(scene, args.out)
     chosen = parse_systems(args.systems, task.systems)
     total = sum(task.units(k) for k in chosen)
-    unit = "step" if task.mode == "brownian" else "system"
+    unit = {"brownian": "step", "equilibrium": "proposal"}.get(task.mode, "system")
     bar = progress_bar(total, unit, show and comm.rank == 0)
 
     def notify(text):
