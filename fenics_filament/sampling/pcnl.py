@@ -114,7 +114,8 @@ class PCNLChain:
         self.reference, self.target, self.rng = reference, target, rng
         self.step, self.scale, self.langevin = float(step), float(scale), langevin
         self.proposals = self.accepted = 0
-        self.set_state(reference.project(np.asarray(x0, dtype=float)), target.evaluate(x0))
+        x0 = reference.project(np.asarray(x0, dtype=float))
+        self.set_state(x0, target.evaluate(x0))
 
     # -------------------------------------------------------------- state
 
