@@ -10,7 +10,8 @@ five filaments 10 µm apart, ``hermite_table`` evaluation), or without it
 
 - the sampler (:mod:`fenics_filament.sampling`, as ``EquilibriumTask`` runs it:
   pCNL from the straight state, δ adapted in ``--burn-in`` proposals, then
-  ``--samples`` recorded; ``--replicas`` > 1: replica exchange in V0; ``--chains 2``:
+  ``--samples`` recorded; ``--replicas`` > 1: replica exchange in V0 (rungs
+  ``(k/(K − 1))^p``, ``--ladder-power`` p); ``--chains 2``:
   a second chain from the athermal equilibrium, for R̂): ⟨ΔL⟩, its block error,
   τ_int in proposals, acceptance, CPU-s per proposal (``time.process_time``, every
   replica included);
@@ -72,7 +73,7 @@ def sample(args) -> list[dict]:
 
         field = sample_field(task.potential, 0)
     starts = task.athermal_states(field) if args.chains > 1 and field is not None else None
-    scales = amplitude_ladder(args.replicas)
+    scales = amplitude_ladder(args.replicas, args.ladder_power)
     rows = []
     for i in range(args.filaments):
         chain = task.filament_chain(i, field)
@@ -153,6 +154,7 @@ def main():
     parser.add_argument("--burn-in", type=int, default=1000)
     parser.add_argument("--replicas", type=int, default=1)
     parser.add_argument("--chains", type=int, default=1)
+    parser.add_argument("--ladder-power", type=float, default=1.0, help="s_k = (k/(K-1))^p")
     parser.add_argument("--filaments", type=int, default=5)
     parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--brownian-burn-in", type=int, default=300)

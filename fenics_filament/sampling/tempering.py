@@ -17,11 +17,15 @@ import math
 import numpy as np
 
 
-def amplitude_ladder(replicas: int) -> np.ndarray:
-    """Scales s_k = k/(K − 1) of V0, k = 0 … K − 1 (``[1.0]`` for one replica)."""
+def amplitude_ladder(replicas: int, power: float = 1.0) -> np.ndarray:
+    """Scales s_k = (k/(K − 1))^power of V0, k = 0 … K − 1 (``[1.0]`` for one replica).
+
+    A run uses power 1; ``benchmarks/bench_sampler.py --ladder-power 2`` packs the
+    rungs near s = 0, where the swaps are rarest (docs/sampling.md).
+    """
     if replicas == 1:
         return np.ones(1)
-    return np.linspace(0.0, 1.0, replicas)
+    return np.linspace(0.0, 1.0, replicas) ** power
 
 
 class ReplicaExchange:
