@@ -16,6 +16,7 @@ DEMOS = {
     "beam_from_pieces.py": ["--elements", "40"],
     "brownian_filament.py": [],
     "elastica.py": ["--elements", "40"],
+    "equilibrium_sampler.py": ["--samples", "300", "--replicas", "2"],
     "excess_length_vs_tension.py": [
         *("--tensions", "1", "10", "--systems", "2", "--steps", "250", "--elements", "60"),
         *("--grid", "4"),
