@@ -117,6 +117,11 @@ def test_the_athermal_start_is_the_equilibrium_of_the_dynamics_at_zero_temperatu
         ({"control_variate": "twin"}, {}, "ensemble.control_variate"),
         ({"control_variate": "athermal_twin"}, {"potential": None}, "ensemble.control_variate"),
         ({"control_variate": "athermal_twin"}, {"time": None}, "ensemble.control_variate"),
+        (
+            {"control_variate": "athermal_twin"},
+            {"time": None, "sampling": {"samples": 100}},
+            "ensemble.control_variate",
+        ),
         ({"control_variate": "athermal_twin", "systems": 2}, {}, "ensemble.control_variate"),
         (
             {"control_variate": "linear_response"},
