@@ -128,3 +128,34 @@ def test_unknown_backend_is_refused_by_name():
     table = {"time": {"dt": 0.01, "steps": 10}, "solver": {"backend": "numba"}}
     with pytest.raises(SceneError, match="solver.backend"):
         scene_from_mapping(table)
+
+
+def test_end_loads_changed_between_steps_reach_the_compiled_solve():
+    """The compiled step assembles the end loads again when they change (load_factor doubled)."""
+    case = ("implicit_euler_gibbs", False, 5, "pinned-roller")
+    snes, fast = _stepper(*case, "snes"), _stepper(*case, "compiled")
+    runs = []
+    for stepper in (snes, fast):
+        first = _trajectory(stepper, 10)
+        stepper.system.load_factor.value = 2.0
+        second = _trajectory(stepper, 10)
+        runs.append([np.concatenate(parts) for parts in zip(first, second, strict=True)])
+    (its_snes, w_snes), (its_fast, w_fast) = runs
+    np.testing.assert_array_equal(its_fast, its_snes)
+    assert np.abs(w_fast - w_snes).max() < 1e-10
+
+
+def test_thermal_load_on_node_blocks_equals_the_indexed_one():
+    """The strided-view thermal load (node blocks) is bit-identical to the indexed one."""
+    stepper = _stepper("implicit_euler_gibbs", False, 5, "clamped-free", "compiled")
+    stepper.step(0)
+    stepper.w_n.x.array[:] = stepper.system.w.x.array
+    dW = stepper.noise.increment(1)
+    assert stepper._block_weight is not None
+    stepper.set_thermal_load(dW, 0.005)
+    blocked = stepper.thermal.x.array.copy()
+    stepper._block_weight = None
+    stepper.thermal.x.array[:] = 0.0
+    stepper.set_thermal_load(dW, 0.005)
+    np.testing.assert_array_equal(blocked, stepper.thermal.x.array)
+    assert np.abs(blocked).max() > 0

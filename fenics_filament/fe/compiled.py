@@ -114,8 +114,8 @@ class _Problem(ctypes.Structure):
         *[(n, _i32) for n in ("ncells", "nblocks", "nfixed", "nrotations")],
         *[(n, _p) for n in ("coordinates", "cell_blocks", "fixed", "rotations", "store")],
         ("iterate", _i32),
-        *[(n, _Form) for n in ("residual", "jacobian", "step_jacobian")],
-        ("step_vector", _p),
+        *[(n, _Form) for n in ("residual", "jacobian", "step_jacobian", "step_offset")],
+        ("step_rest", _p),
         ("mip", _i32),
         ("forces", _Form),
         ("forces_size", _i32),
@@ -176,6 +176,7 @@ class CompiledNewton:
             "residual": problem.F,
             "jacobian": problem.J,
             "step_jacobian": step.jacobian_form,
+            "step_offset": step.offset_cell_form,
         }
         kernels = {name: _cell_kernel(form) for name, form in self.forms.items()}
         self.mip = params.tangent == "mip"
@@ -226,7 +227,6 @@ class CompiledNewton:
             form = getattr(s, name)
             form.kernel, form.stride = kernels[name], self.gather[name].shape[1]
             form.gather = _address(self.gather[name])
-        s.step_vector = _address(step.vector)
         s.mip = int(self.mip)
         if self.mip:
             self._set_up_forces(s, system, cells)
@@ -352,6 +352,8 @@ class CompiledNewton:
         for offset, array in self.segments:
             self.store[offset : offset + array.size] = array
         s = self.struct
+        rest = self.built.step.rest_vector()
+        s.step_rest = None if rest is None else _address(rest)
         self._constants = []
         for name, form in self.forms.items():
             constants = _cpp.fem.pack_constants(form._cpp_object)

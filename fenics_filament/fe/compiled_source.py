@@ -40,7 +40,8 @@ typedef struct {
     double *store;
     int32_t iterate; /* offset of w in the store */
     form_t residual, jacobian, step_jacobian;
-    const double *step_vector;
+    form_t step_offset;      /* the cell integrals of the step-constant part at w = 0 */
+    const double *step_rest; /* its other integrals (end loads), assembled, or NULL */
     int32_t mip;
     form_t forces;
     int32_t forces_size;
@@ -67,7 +68,7 @@ typedef struct {
     double *D, *L, *U;    /* blocks (i,i), (i,i-1), (i,i+1) */
     double *SD, *SL, *SU; /* the step-constant part */
     double *G, *X;        /* factor: inverse pivot blocks, G^-1 U */
-    double *F, *y, *r, *t, *packed, *element, *points, *values;
+    double *F, *y, *r, *t, *b, *packed, *points, *values;
 } work_t;
 
 static void gather(const problem_t *p, const form_t *f, int32_t c, double *out)
@@ -92,13 +93,17 @@ static void assemble_vector(const problem_t *p, work_t *w, const form_t *f, doub
     }
 }
 
+/* D, L, U = the blocks of form f, added to the blocks start (or to zero if start is NULL) */
 static void assemble_blocks(const problem_t *p, work_t *w, const form_t *f, double *D, double *L,
-                            double *U)
+                            double *U, const double *const *start)
 {
     const size_t n = (size_t)9 * p->nblocks;
-    memset(D, 0, sizeof(double) * n);
-    memset(L, 0, sizeof(double) * n);
-    memset(U, 0, sizeof(double) * n);
+    double *blocks[3] = {D, L, U};
+    for (int k = 0; k < 3; ++k)
+        if (start)
+            memcpy(blocks[k], start[k], sizeof(double) * n);
+        else
+            memset(blocks[k], 0, sizeof(double) * n);
     for (int32_t c = 0; c < p->ncells; ++c) {
         double A[36];
         memset(A, 0, sizeof A);
@@ -155,6 +160,16 @@ static void update_potential(const problem_t *p, work_t *w)
     for (long j = 0; j < 4 * n; ++j) p->store[p->hessian_out[j]] = h[j];
 }
 
+/* The step-constant part A_s (blocks SD, SL, SU) and b_s (zero constrained rows). */
+static void step_part(const problem_t *p, work_t *w)
+{
+    assemble_blocks(p, w, &p->step_jacobian, w->SD, w->SL, w->SU, NULL);
+    assemble_vector(p, w, &p->step_offset, w->b);
+    if (p->step_rest)
+        for (int32_t i = 0; i < 3 * p->nblocks; ++i) w->b[i] += p->step_rest[i];
+    for (int32_t i = 0; i < p->nfixed; ++i) w->b[p->fixed[i]] = 0.0;
+}
+
 /* F(x) = per-iteration part + A_s x + b_s, constrained rows = x */
 static void residual(const problem_t *p, work_t *w)
 {
@@ -163,19 +178,14 @@ static void residual(const problem_t *p, work_t *w)
     assemble_vector(p, w, &p->residual, w->F);
     multiply(p->nblocks, w->SD, w->SL, w->SU, x, w->t);
     const int32_t n = 3 * p->nblocks;
-    for (int32_t i = 0; i < n; ++i) w->F[i] += w->t[i] + p->step_vector[i];
+    for (int32_t i = 0; i < n; ++i) w->F[i] += w->t[i] + w->b[i];
     for (int32_t i = 0; i < p->nfixed; ++i) w->F[p->fixed[i]] = x[p->fixed[i]];
 }
 
 static void jacobian(const problem_t *p, work_t *w)
 {
-    assemble_blocks(p, w, &p->jacobian, w->D, w->L, w->U);
-    const size_t n = (size_t)9 * p->nblocks;
-    for (size_t i = 0; i < n; ++i) {
-        w->D[i] += w->SD[i];
-        w->L[i] += w->SL[i];
-        w->U[i] += w->SU[i];
-    }
+    const double *const step[3] = {w->SD, w->SL, w->SU};
+    assemble_blocks(p, w, &p->jacobian, w->D, w->L, w->U, step);
     for (int32_t f = 0; f < p->nfixed; ++f) {
         const int32_t d = p->fixed[f], b = d / 3, k = d % 3;
         for (int j = 0; j < 3; ++j) {
@@ -189,7 +199,7 @@ static void jacobian(const problem_t *p, work_t *w)
 }
 
 /* inverse of a 3 x 3 block by Gauss-Jordan with partial pivoting; 0 if singular */
-static int invert3(const double *A, double *out)
+static inline int invert3(const double *A, double *out)
 {
     double m[3][6];
     for (int i = 0; i < 3; ++i)
@@ -218,7 +228,7 @@ static int invert3(const double *A, double *out)
     return 1;
 }
 
-static void product3(const double *A, const double *B, double *C)
+static inline void product3(const double *A, const double *B, double *C)
 {
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j)
@@ -318,8 +328,9 @@ long ff_work_size(const problem_t *p)
     size_t stride = p->residual.stride;
     if (p->jacobian.stride > stride) stride = p->jacobian.stride;
     if (p->step_jacobian.stride > stride) stride = p->step_jacobian.stride;
+    if (p->step_offset.stride > stride) stride = p->step_offset.stride;
     if (p->mip && p->forces.stride > stride) stride = p->forces.stride;
-    return (long)(8 * 9 * nb + 4 * n + stride + 7 * nn + 2 * nn + 8);
+    return (long)(8 * 9 * nb + 5 * n + stride + 7 * nn + 2 * nn + 8);
 }
 
 static int alloc(work_t *w, const problem_t *p)
@@ -330,9 +341,9 @@ static int alloc(work_t *w, const problem_t *p)
     w->D = m; w->L = m + 9 * nb; w->U = m + 18 * nb;
     w->SD = m + 27 * nb; w->SL = m + 36 * nb; w->SU = m + 45 * nb;
     w->G = m + 54 * nb; w->X = m + 63 * nb;
-    w->F = m + 72 * nb; w->y = w->F + n; w->r = w->y + n; w->t = w->r + n;
-    w->packed = w->t + n;
-    w->values = w->packed + (ff_work_size(p) - 8 - 9 * nn - 72 * nb - 4 * n);
+    w->F = m + 72 * nb; w->y = w->F + n; w->r = w->y + n; w->t = w->r + n; w->b = w->t + n;
+    w->packed = w->b + n;
+    w->values = w->packed + (ff_work_size(p) - 8 - 9 * nn - 72 * nb - 5 * n);
     w->points = w->values + 7 * nn;
     return 1;
 }
@@ -347,7 +358,7 @@ int ff_assemble(const problem_t *p, double *F, double *D, double *L, double *U)
 {
     work_t w;
     if (!alloc(&w, p)) return -1;
-    assemble_blocks(p, &w, &p->step_jacobian, w.SD, w.SL, w.SU);
+    step_part(p, &w);
     residual(p, &w);
     jacobian(p, &w);
     const size_t n = 3 * (size_t)p->nblocks, m = 9 * (size_t)p->nblocks;
@@ -377,7 +388,7 @@ int ff_newton(const problem_t *p, int32_t *iterations, int32_t *limited, double 
     if (!alloc(&w, p)) return -1;
     double *x = p->store + p->iterate;
     const int32_t n = 3 * p->nblocks;
-    assemble_blocks(p, &w, &p->step_jacobian, w.SD, w.SL, w.SU);
+    step_part(p, &w);
     residual(p, &w);
     double fnorm = norm2(w.F, n);
     const double fnorm0 = fnorm;

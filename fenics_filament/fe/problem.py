@@ -255,14 +255,22 @@ class StepConstantPart:
     per-iteration kernels. ``vector`` (:math:`b`, zero in the constrained rows)
     is assembled by :meth:`refresh`; :meth:`matrix` assembles :math:`A` (zero
     constrained rows and columns) into a PETSc matrix of the Newton matrix's
-    pattern on first use after a refresh (the compiled backend assembles
-    :math:`A` from ``jacobian_form``'s kernel itself).
+    pattern on first use after a refresh. The compiled backend assembles
+    :math:`A` from ``jacobian_form``'s kernel and :math:`b` from the kernel of
+    ``offset_cell_form`` (the cell integrals of :math:`b`) plus
+    :meth:`rest_vector` (its other integrals: the end loads) itself.
     """
 
     def __init__(self, system: FilamentSystem, residual, jacobian):
         self.zero_state = fem.Function(system.W, name="zero_state")
         self.residual_form = fem.form(residual)
-        self.offset_form = fem.form(ufl.replace(residual, {system.w: self.zero_state}))
+        offset = ufl.replace(residual, {system.w: self.zero_state})
+        self.offset_form = fem.form(offset)
+        cell = [i for i in offset.integrals() if i.integral_type() == "cell"]
+        rest = [i for i in offset.integrals() if i.integral_type() != "cell"]
+        self.offset_cell_form = fem.form(ufl.Form(cell))
+        self._rest_form = fem.form(ufl.Form(rest)) if rest else None
+        self._rest_vector, self._rest_data = np.zeros(system.dof_count), None
         self.jacobian_form = fem.form(jacobian)
         self.fixed = fixed_dofs(system.bcs)
         self._bcs = [bc._cpp_object for bc in system.bcs]
@@ -277,6 +285,20 @@ class StepConstantPart:
         _cpp.fem.assemble_vector(self.vector, compiled, *_packed(compiled))
         self.vector[self.fixed] = 0.0
         self._stale = True
+
+    def rest_vector(self) -> np.ndarray | None:
+        """The non-cell integrals of :math:`b` (None if there are none), assembled again
+        only when their packed constants or coefficients differ from the last call's."""
+        if self._rest_form is None:
+            return None
+        compiled = self._rest_form._cpp_object
+        constants, coefficients = _packed(compiled)
+        data = b"".join(a.tobytes() for a in (constants, *coefficients.values()))
+        if data != self._rest_data:
+            self._rest_vector[:] = 0.0
+            _cpp.fem.assemble_vector(self._rest_vector, compiled, constants, coefficients)
+            self._rest_data = data
+        return self._rest_vector
 
     def matrix(self, pattern) -> PETSc.Mat:
         """:math:`A` in a block matrix of the bilinear form ``pattern``'s sparsity (built once)."""

@@ -162,6 +162,11 @@ class OverdampedStepper:
         q = ufl.TestFunction(system.W)
         weights = fem.assemble_vector(fem.form((q[0] + q[1] + q[2]) * system.dx_nodal)).array
         self.node_weight = weights[self.th].copy()
+        # The node weights in dof-block order where the dofs are node blocks (u_x, u_y, θ).
+        blocked = np.array_equal(self.th % 3, np.full_like(self.th, 2)) and np.array_equal(
+            np.stack([self.ux, self.uy]), np.stack([self.th - 2, self.th - 1])
+        )
+        self._block_weight = weights[2::3].copy() if blocked else None
         self.size = system.dof_count
         self.noise = (
             ThermalNoise(seed, system_index, dt, self.size, noise_sign) if self.kT > 0 else None
@@ -273,17 +278,26 @@ class OverdampedStepper:
         """
         if self.thermal is None:
             return
-        theta = self.w_n.x.array[self.th]
+        f = self.thermal.x.array
+        if self._block_weight is not None:  # node blocks (u_x, u_y, θ): strided views
+            theta, (ax, ay, ar) = self.w_n.x.array[2::3], dW.reshape(-1, 3).T
+            fx, fy, fr = f.reshape(-1, 3).T
+            weight = self._block_weight
+        else:
+            theta, ax, ay, ar = self.w_n.x.array[self.th], dW[self.ux], dW[self.uy], dW[self.th]
+            fx, fy, fr = np.empty_like(ax), np.empty_like(ax), np.empty_like(ax)
+            weight = self.node_weight
         c, s = np.cos(theta), np.sin(theta)
-        ax, ay, ar = dW[self.ux], dW[self.uy], dW[self.th]
         along = c * ax + s * ay  # t·a
         sp, sq = np.sqrt(self.zeta[0]), np.sqrt(self.zeta[1])
-        scale = np.sqrt(2.0 * self.kT / self.node_weight) / h
-        f = self.thermal.x.array
-        f[self.ux] = scale * (sp * c * along + sq * (ax - c * along))
-        f[self.uy] = scale * (sp * s * along + sq * (ay - s * along))
-        f[self.th] = scale * np.sqrt(self.zeta[2]) * ar
+        scale = np.sqrt(2.0 * self.kT / weight) / h
+        fx[:] = scale * (sp * c * along + sq * (ax - c * along))
+        fy[:] = scale * (sp * s * along + sq * (ay - s * along))
+        fr[:] = scale * np.sqrt(self.zeta[2]) * ar
+        if self._block_weight is None:
+            f[self.ux], f[self.uy], f[self.th] = fx, fy, fr
         if self.fixman is not None:  # nodal moment m_k, as the load density m_k / w_k
+            theta = self.w_n.x.array[self.th]
             f[self.th] += fixman_moments(self.fixman, theta, self.kT) / self.node_weight
         self.thermal.x.scatter_forward()
 
@@ -307,12 +321,10 @@ class OverdampedStepper:
         again by SNES from the same start (``statistics.compiled_fallbacks``), so
         what fails is SNES's solve, and the refinement of :meth:`_advance` follows.
         """
-        if self._forms.step is not None:
-            self._forms.step.refresh()  # the step's data are set: its constant part
         limit = self.problem.rotation_limit
         before = limit.count
         try:
-            if self.compiled is not None:
+            if self.compiled is not None:  # it assembles the step's constant part itself
                 start = self.system.w.x.array.copy()
                 try:
                     return self.compiled.solve()
@@ -320,6 +332,8 @@ class OverdampedStepper:
                     self.statistics.compiled_fallbacks += 1
                     limit.count = before
                     self.system.w.x.array[:] = start
+            if self._forms.step is not None:
+                self._forms.step.refresh()  # the step's data are set: its constant part
             return solve_checked(self.problem)
         finally:
             self.statistics.limited_newton_steps += limit.count - before
