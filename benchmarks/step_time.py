@@ -6,7 +6,9 @@ The paper's filament (L0 = 20 µm, τ = 1 pN, 293 K, pinned–roller, Δt = 0.01
 rtol 1e-6, the run's Newton settings), ``elements`` elements and ``filaments``
 filaments in one system, from the static state; after 20 warm-up steps, three
 blocks of steps (about 3000 filament-elements' worth each), the least time per
-step of the three. One line: elements, filaments, ms/step.
+step of the three. One line: elements, filaments, ms/step. ``--cpu``: the
+process's CPU time (``time.process_time``) instead of wall time, which other jobs
+on a shared machine inflate less.
 
 A lever whose gain is a few % is timed against the commit before it, the two
 alternated on the same machine (docs/throughput.md, "The levers taken")::
@@ -27,8 +29,8 @@ from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.io.scene import scene_from_mapping
 
 
-def step_time(elements: int, filaments: int, blocks: int = 3) -> float:
-    """Least seconds per step over ``blocks`` blocks, after 20 warm-up steps."""
+def step_time(elements: int, filaments: int, blocks: int = 3, clock=time.perf_counter) -> float:
+    """Least seconds per step over ``blocks`` blocks, after 20 warm-up steps (``clock``)."""
     scene = scene_from_mapping(
         {
             "filament": {"length": 20.0, "elements": elements, "count": filaments, "spacing": 10.0},
@@ -46,13 +48,15 @@ def step_time(elements: int, filaments: int, blocks: int = 3) -> float:
     n = max(200, int(3000 / (elements * filaments / 40)))
     best = float("inf")
     for block in range(blocks):
-        t0 = time.perf_counter()
+        t0 = clock()
         for k in range(20 + block * n, 20 + (block + 1) * n):
             stepper.step(k)
-        best = min(best, (time.perf_counter() - t0) / n)
+        best = min(best, (clock() - t0) / n)
     return best
 
 
 if __name__ == "__main__":
     elements, filaments = int(sys.argv[1]), int(sys.argv[2])
-    print(f"{elements} {filaments} {1e3 * step_time(elements, filaments):.3f} ms/step")
+    cpu = "--cpu" in sys.argv[3:]
+    seconds = step_time(elements, filaments, clock=time.process_time if cpu else time.perf_counter)
+    print(f"{elements} {filaments} {1e3 * seconds:.3f} ms/step{' (CPU)' if cpu else ''}")
