@@ -198,33 +198,24 @@ static void jacobian(const problem_t *p, work_t *w)
     }
 }
 
-/* inverse of a 3 x 3 block by Gauss-Jordan with partial pivoting; 0 if singular */
+/* inverse of a 3 x 3 block from its cofactors (one division, no branches per entry);
+   0 if singular */
 static inline int invert3(const double *A, double *out)
 {
-    double m[3][6];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 6; ++j) m[i][j] = j < 3 ? A[3 * i + j] : (j - 3 == i);
-    for (int c = 0; c < 3; ++c) {
-        int piv = c;
-        for (int i = c + 1; i < 3; ++i)
-            if (fabs(m[i][c]) > fabs(m[piv][c])) piv = i;
-        if (!(fabs(m[piv][c]) > 0.0) || !isfinite(m[piv][c])) return 0;
-        if (piv != c)
-            for (int j = 0; j < 6; ++j) {
-                const double t = m[c][j];
-                m[c][j] = m[piv][j];
-                m[piv][j] = t;
-            }
-        const double inv = 1.0 / m[c][c];
-        for (int j = 0; j < 6; ++j) m[c][j] *= inv;
-        for (int i = 0; i < 3; ++i)
-            if (i != c) {
-                const double f = m[i][c];
-                for (int j = 0; j < 6; ++j) m[i][j] -= f * m[c][j];
-            }
-    }
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) out[3 * i + j] = m[i][3 + j];
+    const double c00 = A[4] * A[8] - A[5] * A[7], c01 = A[5] * A[6] - A[3] * A[8],
+                 c02 = A[3] * A[7] - A[4] * A[6];
+    const double det = A[0] * c00 + A[1] * c01 + A[2] * c02;
+    if (!(fabs(det) > 0.0) || !isfinite(det)) return 0;
+    const double r = 1.0 / det;
+    out[0] = c00 * r;
+    out[1] = (A[2] * A[7] - A[1] * A[8]) * r;
+    out[2] = (A[1] * A[5] - A[2] * A[4]) * r;
+    out[3] = c01 * r;
+    out[4] = (A[0] * A[8] - A[2] * A[6]) * r;
+    out[5] = (A[2] * A[3] - A[0] * A[5]) * r;
+    out[6] = c02 * r;
+    out[7] = (A[1] * A[6] - A[0] * A[7]) * r;
+    out[8] = (A[0] * A[4] - A[1] * A[3]) * r;
     return 1;
 }
 
