@@ -1278,11 +1278,62 @@ summary.json and solves with SNES; a failed compiled solve is solved again by SN
 (`newton.compiled_fallbacks`) before the usual continuation and substeps. A
 potential with `hermite_table` evaluation is evaluated by its C kernel inside the
 loop; any other evaluation by the coupling's own Python update, called back once per
-residual. Per step, outside Newton, the noise draw, the thermal loads and the
-step-constant residual part are still Python/dolfinx. The block below is generated;
-do not edit it by hand.
+residual. The step-constant part of the residual (drag, thermal and end loads, affine
+in the iterate) is assembled in C too, once per solve, from its own forms' kernels
+(the end loads' facet integral by dolfinx, again only when its data change). Per step,
+outside the C solve, the noise draw (numpy's Philox, unchanged streams) and the nodal
+thermal loads (numpy on strided node-block views) are Python. The block below is
+generated; do not edit it by hand.
 
 """
+#: After the generated block of docs/throughput.md: the compiled step's levers (measured by
+#: paired ``benchmarks/step_time.py --cpu`` runs, not by this script); the table rows
+#: are joined without line breaks.
+COMPILED_LEVERS = (
+    "\n"
+    "### The compiled step's levers, paired\n"
+    "\n"
+    "Each lever timed against the commit before it in alternated runs on the shared\n"
+    "2-core machine (`OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/step_time.py\n"
+    "<elements> <filaments> --cpu`: the process's CPU time per step, the least of 3\n"
+    "blocks; three rounds of before/after, the best of each; the loop is in\n"
+    "step_time.py's docstring), with its error against SNES:\n"
+    "\n"
+    "| lever | 400 × 5 [ms/step] | 40 × 50 [ms/step] | error |\n"
+    "|---|---:|---:|---|\n"
+    "| the step-constant vector assembled in C (no dolfinx packing per step), the thermal "
+    "loads on node-block views, the Jacobian started from the step blocks | 4.17 → 3.75 | "
+    "3.95 → 3.60 | identical iterations, max \\|Δw\\| < 1e-10 (tests/test_compiled.py); thermal"
+    " loads bit-identical |\n"
+    "| the 3 × 3 pivot blocks of the block LU inverted from their cofactors (one division) "
+    "instead of by Gauss–Jordan | 4.25 → 3.96 | 4.11 → 3.72 | 100 steps against SNES: "
+    "identical iterations, max \\|Δw\\| 2.4e-12 (400 × 5; 2.8e-12 before), 1.1e-13 (40 × 50; "
+    "6.7e-14 before) |\n"
+    "\n"
+    '(The first row\'s "after" ran with the FFCx kernels at `-O3 -fno-math-errno`, which\n'
+    "measured no gain of their own, below.) Measured and not taken:\n"
+    "\n"
+    "- **FFCx JIT options.** The step's kernels at `-O3 -fno-math-errno` instead of\n"
+    "  dolfinx's `-O2 -g0` (the same doubles: 100 steps bit-identical): 400 × 5\n"
+    "  3.93 / 4.32 / 4.48 ms (O2) against 4.15 / 4.25 / 4.15 ms (O3), 40 × 50 4.33 / 4.15\n"
+    "  against 4.26 / 4.21 ms, CPU time, alternated: within the noise. The kernels are\n"
+    "  ~15 % of a step (perf), so the prototype's −20 % on the Jacobian kernel is ~1.5 %\n"
+    "  of it. `-march=native` (kernels and the Newton library) was no faster either\n"
+    "  (wall time, best of three, 5.70 against 5.69 ms at 400 × 5), and would need a\n"
+    "  cache keyed by machine.\n"
+    "- **A counter-based generator in C.** The numpy streams cost ~20 µs of set-up per\n"
+    "  draw (SeedSequence + Philox), two draws per step, about 1 % of a 400 × 5 step; the\n"
+    "  normals themselves (~13 ns each) would cost about as much in C. The random streams\n"
+    '  stay as docs/dynamics.md, "Random streams", states.\n'
+    "\n"
+    "Where a compiled step's time goes now (cProfile of 200 steps): the C solve is 86 %\n"
+    "(40 × 50) and 88 % (400 × 5) of it; the rest is the two noise draws, the thermal and\n"
+    "soft-stiffness loads and the copy into the solver's store. Inside the solve (perf,\n"
+    "400 × 5): the FFCx kernels with their sin/cos ~25 % (three kernel passes per\n"
+    "iteration: residual, tangent, MIP section forces, each with a sincos per cell),\n"
+    "the block assembly ~10 %, the block LU with its refinement step ~20 %.\n"
+    "\n"
+)
 #: The paper's Fig. arclength run (``--full``): tensions × systems × filaments × steps.
 ARCLENGTH_FILAMENT_STEPS = 10 * 70 * 5 * 50_000
 
@@ -1558,7 +1609,9 @@ def main():
             "# Throughput of the Brownian stepper\n\n"
             + BACKENDS_INTRO
             + kept
-            + "\n\n## The SNES backend in detail\n\n"
+            + "\n"
+            + COMPILED_LEVERS
+            + "## The SNES backend in detail\n\n"
             "Written by `benchmarks/bench_throughput.py`. The paper's filament (L0 = 20 µm, "
             "293 K, pinned–roller, τ = 1 pN, Δt = 0.01 s), default scheme "
             "(implicit_euler_gibbs), MIP tangent, solver rtol = 1e-6, "
