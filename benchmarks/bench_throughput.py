@@ -137,6 +137,10 @@ def set_state(stepper, state) -> None:
     w.x.scatter_forward()
 
 
+#: The clock of the floor and the marginal step times: wall time, or the process's CPU time
+#: for ``--backends`` (other jobs on a shared machine inflate it far less).
+CLOCK = time.perf_counter
+
 # -- the floor -----------------------------------------------------------------
 
 
@@ -151,11 +155,11 @@ def banded_floor(elements: int, repeats: int = 200) -> float:
     best = np.inf
     inner = max(1, 20000 // n)
     for _ in range(max(5, repeats // inner)):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         for _ in range(inner):
             lu, piv, info = lapack.dgbtrf(ab, k, k)
             x, info2 = lapack.dgbtrs(lu, k, k, b, piv)
-        best = min(best, (time.perf_counter() - t0) / inner)
+        best = min(best, (CLOCK() - t0) / inner)
     assert info == 0 and info2 == 0
     return best
 
@@ -167,10 +171,10 @@ def timed_run(stepper, warm_state, first, n):
     set_state(stepper, warm_state)
     its0 = stepper.statistics.newton_iterations
     failed0 = stepper.statistics.failed_solves
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     for k in range(first, first + n):
         stepper.step(k)
-    wall = time.perf_counter() - t0
+    wall = CLOCK() - t0
     return (
         wall,
         stepper.statistics.newton_iterations - its0,
@@ -185,10 +189,10 @@ def marginal(stepper, start, target: float, repeats: int, warm: int = 20, n_max:
     (25 ≤ n2 ≤ n_max), n1 = n2 / 5.
     """
     set_state(stepper, start)
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     for k in range(warm):
         stepper.step(k)
-    pilot = (time.perf_counter() - t0) / warm
+    pilot = (CLOCK() - t0) / warm
     warm_state = stepper.system.w.x.array.copy()
     n2 = int(np.clip(target / pilot, 25, n_max))
     n1 = max(5, n2 // 5)
@@ -1369,10 +1373,18 @@ def backends(target: float, repeats: int, configs=BACKEND_CONFIGS) -> list[dict]
 
 
 def _cli(args, env, cwd):
+    return _cli_timed(args, env, cwd)[0]
+
+
+def _cli_timed(args, env, cwd) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system, from the children's rusage) of one CLI call."""
     cli = ROOT / ".venv" / "bin" / "fenics-filament"
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run([str(cli), *args], check=True, env=env, capture_output=True, cwd=cwd)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
 
 
 def main_job(repeats: int) -> dict:
@@ -1381,7 +1393,7 @@ def main_job(repeats: int) -> dict:
 
     tmp = Path(tempfile.mkdtemp(prefix="ff_main_job_"))
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    out = {b: {"wall": np.inf, "run": np.inf} for b in BACKENDS}
+    out = {b: {"wall": np.inf, "run": np.inf, "cpu": np.inf} for b in BACKENDS}
     try:
         for _ in range(repeats):
             for b in BACKENDS:
@@ -1389,13 +1401,14 @@ def main_job(repeats: int) -> dict:
                 scene.write_text(
                     _toml({**MAIN_SCENE, "solver": {**MAIN_SCENE["solver"], "backend": b}})
                 )
-                wall = _cli(
+                wall, cpu = _cli_timed(
                     ["run", str(scene), "--out", str(tmp / b), "--overwrite", "--no-progress"],
                     env,
                     tmp,
                 )
                 summary = json.loads((tmp / b / "summary.json").read_text())
                 out[b]["wall"] = min(out[b]["wall"], wall)
+                out[b]["cpu"] = min(out[b]["cpu"], cpu)
                 out[b]["run"] = min(out[b]["run"], summary["wall_time"])
                 out[b]["used"] = summary["newton"].get("backend", "snes")
                 out[b]["its_per_step"] = summary["newton"]["iterations_per_step"]
@@ -1465,9 +1478,9 @@ def backends_markdown(results: dict, command: str) -> str:
         "",
         f"Command: `{command}` ({results['wall']:.0f} s, {results['date']}; one core per "
         "process on a shared 2-core machine: compare the numbers of this block, which come "
-        "from one run; ratios move by ±30 % between runs, and load from other jobs inflates "
-        "the steppers' times more than the floor's: the speed-up column is what carries "
-        "over to another machine or load).",
+        "from one run; the floor and the steppers are timed in CPU seconds of the process "
+        "(time.process_time), which load from other jobs inflates far less than wall time; "
+        "the speed-up column is what carries over to another machine).",
         "",
         "Per filament-step, marginal (after 20 warm-up steps), ÷ the LAPACK banded floor of "
         f"one filament's Newton system; each the best of {results['repeats']} rounds that "
@@ -1491,15 +1504,18 @@ def backends_markdown(results: dict, command: str) -> str:
     lines += [
         "",
         "The main job (`fenics-filament run` on the built-in scene: 400 elements × 5 "
-        "filaments, 4500 steps, one core), seconds, the best of two interleaved runs each:",
+        "filaments, 4500 steps, one core), seconds, the best of two interleaved runs each; "
+        "the CPU seconds of the whole process (start-up included) are what other jobs on a "
+        "shared machine do not inflate:",
         "",
-        "| backend | run (summary.json wall_time) | wall (with start-up) | its/step |",
-        "|---|---:|---:|---:|",
+        "| backend | run (summary.json wall_time) | wall (with start-up) | CPU (with start-up) "
+        "| its/step |",
+        "|---|---:|---:|---:|---:|",
     ]
     for b in BACKENDS:
         lines.append(
             f"| {job[b]['used']} | {job[b]['run']:.1f} | {job[b]['wall']:.1f} "
-            f"| {job[b]['its_per_step']:.2f} |"
+            f"| {job[b].get('cpu', float('nan')):.1f} | {job[b]['its_per_step']:.2f} |"
         )
     up = results["start_up"]
     lines += [
@@ -1536,6 +1552,8 @@ def backends_markdown(results: dict, command: str) -> str:
 def run_backends(args) -> None:
     """``--backends``: measure both backends and rewrite the generated block of the doc."""
     t_start = time.perf_counter()
+    global CLOCK
+    CLOCK = time.process_time
     repeats = 2 if args.quick else 3
     results = {"date": time.strftime("%Y-%m-%d %H:%M"), "repeats": repeats}
     results["backends"] = backends(1.0 if args.quick else 2.0, repeats)
