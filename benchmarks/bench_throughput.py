@@ -137,6 +137,10 @@ def set_state(stepper, state) -> None:
     w.x.scatter_forward()
 
 
+#: The clock of the floor and the marginal step times: wall time, or the process's CPU time
+#: for ``--backends`` (other jobs on a shared machine inflate it far less).
+CLOCK = time.perf_counter
+
 # -- the floor -----------------------------------------------------------------
 
 
@@ -151,11 +155,11 @@ def banded_floor(elements: int, repeats: int = 200) -> float:
     best = np.inf
     inner = max(1, 20000 // n)
     for _ in range(max(5, repeats // inner)):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         for _ in range(inner):
             lu, piv, info = lapack.dgbtrf(ab, k, k)
             x, info2 = lapack.dgbtrs(lu, k, k, b, piv)
-        best = min(best, (time.perf_counter() - t0) / inner)
+        best = min(best, (CLOCK() - t0) / inner)
     assert info == 0 and info2 == 0
     return best
 
@@ -167,10 +171,10 @@ def timed_run(stepper, warm_state, first, n):
     set_state(stepper, warm_state)
     its0 = stepper.statistics.newton_iterations
     failed0 = stepper.statistics.failed_solves
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     for k in range(first, first + n):
         stepper.step(k)
-    wall = time.perf_counter() - t0
+    wall = CLOCK() - t0
     return (
         wall,
         stepper.statistics.newton_iterations - its0,
@@ -185,10 +189,10 @@ def marginal(stepper, start, target: float, repeats: int, warm: int = 20, n_max:
     (25 ≤ n2 ≤ n_max), n1 = n2 / 5.
     """
     set_state(stepper, start)
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     for k in range(warm):
         stepper.step(k)
-    pilot = (time.perf_counter() - t0) / warm
+    pilot = (CLOCK() - t0) / warm
     warm_state = stepper.system.w.x.array.copy()
     n2 = int(np.clip(target / pilot, 25, n_max))
     n1 = max(5, n2 // 5)
@@ -1278,11 +1282,62 @@ summary.json and solves with SNES; a failed compiled solve is solved again by SN
 (`newton.compiled_fallbacks`) before the usual continuation and substeps. A
 potential with `hermite_table` evaluation is evaluated by its C kernel inside the
 loop; any other evaluation by the coupling's own Python update, called back once per
-residual. Per step, outside Newton, the noise draw, the thermal loads and the
-step-constant residual part are still Python/dolfinx. The block below is generated;
-do not edit it by hand.
+residual. The step-constant part of the residual (drag, thermal and end loads, affine
+in the iterate) is assembled in C too, once per solve, from its own forms' kernels
+(the end loads' facet integral by dolfinx, again only when its data change). Per step,
+outside the C solve, the noise draw (numpy's Philox, unchanged streams) and the nodal
+thermal loads (numpy on strided node-block views) are Python. The block below is
+generated; do not edit it by hand.
 
 """
+#: After the generated block of docs/throughput.md: the compiled step's levers (measured by
+#: paired ``benchmarks/step_time.py --cpu`` runs, not by this script); the table rows
+#: are joined without line breaks.
+COMPILED_LEVERS = (
+    "\n"
+    "### The compiled step's levers, paired\n"
+    "\n"
+    "Each lever timed against the commit before it in alternated runs on the shared\n"
+    "2-core machine (`OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/step_time.py\n"
+    "<elements> <filaments> --cpu`: the process's CPU time per step, the least of 3\n"
+    "blocks; three rounds of before/after, the best of each; the loop is in\n"
+    "step_time.py's docstring), with its error against SNES:\n"
+    "\n"
+    "| lever | 400 × 5 [ms/step] | 40 × 50 [ms/step] | error |\n"
+    "|---|---:|---:|---|\n"
+    "| the step-constant vector assembled in C (no dolfinx packing per step), the thermal "
+    "loads on node-block views, the Jacobian started from the step blocks | 4.17 → 3.75 | "
+    "3.95 → 3.60 | identical iterations, max \\|Δw\\| < 1e-10 (tests/test_compiled.py); thermal"
+    " loads bit-identical |\n"
+    "| the 3 × 3 pivot blocks of the block LU inverted from their cofactors (one division) "
+    "instead of by Gauss–Jordan | 4.25 → 3.96 | 4.11 → 3.72 | 100 steps against SNES: "
+    "identical iterations, max \\|Δw\\| 2.4e-12 (400 × 5; 2.8e-12 before), 1.1e-13 (40 × 50; "
+    "6.7e-14 before) |\n"
+    "\n"
+    '(The first row\'s "after" ran with the FFCx kernels at `-O3 -fno-math-errno`, which\n'
+    "measured no gain of their own, below.) Measured and not taken:\n"
+    "\n"
+    "- **FFCx JIT options.** The step's kernels at `-O3 -fno-math-errno` instead of\n"
+    "  dolfinx's `-O2 -g0` (the same doubles: 100 steps bit-identical): 400 × 5\n"
+    "  3.93 / 4.32 / 4.48 ms (O2) against 4.15 / 4.25 / 4.15 ms (O3), 40 × 50 4.33 / 4.15\n"
+    "  against 4.26 / 4.21 ms, CPU time, alternated: within the noise. The kernels are\n"
+    "  ~15 % of a step (perf), so the prototype's −20 % on the Jacobian kernel is ~1.5 %\n"
+    "  of it. `-march=native` (kernels and the Newton library) was no faster either\n"
+    "  (wall time, best of three, 5.70 against 5.69 ms at 400 × 5), and would need a\n"
+    "  cache keyed by machine.\n"
+    "- **A counter-based generator in C.** The numpy streams cost ~20 µs of set-up per\n"
+    "  draw (SeedSequence + Philox), two draws per step, about 1 % of a 400 × 5 step; the\n"
+    "  normals themselves (~13 ns each) would cost about as much in C. The random streams\n"
+    '  stay as docs/dynamics.md, "Random streams", states.\n'
+    "\n"
+    "Where a compiled step's time goes now (cProfile of 200 steps): the C solve is 86 %\n"
+    "(40 × 50) and 88 % (400 × 5) of it; the rest is the two noise draws, the thermal and\n"
+    "soft-stiffness loads and the copy into the solver's store. Inside the solve (perf,\n"
+    "400 × 5): the FFCx kernels with their sin/cos ~25 % (three kernel passes per\n"
+    "iteration: residual, tangent, MIP section forces, each with a sincos per cell),\n"
+    "the block assembly ~10 %, the block LU with its refinement step ~20 %.\n"
+    "\n"
+)
 #: The paper's Fig. arclength run (``--full``): tensions × systems × filaments × steps.
 ARCLENGTH_FILAMENT_STEPS = 10 * 70 * 5 * 50_000
 
@@ -1318,10 +1373,18 @@ def backends(target: float, repeats: int, configs=BACKEND_CONFIGS) -> list[dict]
 
 
 def _cli(args, env, cwd):
+    return _cli_timed(args, env, cwd)[0]
+
+
+def _cli_timed(args, env, cwd) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system, from the children's rusage) of one CLI call."""
     cli = ROOT / ".venv" / "bin" / "fenics-filament"
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run([str(cli), *args], check=True, env=env, capture_output=True, cwd=cwd)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
 
 
 def main_job(repeats: int) -> dict:
@@ -1330,7 +1393,7 @@ def main_job(repeats: int) -> dict:
 
     tmp = Path(tempfile.mkdtemp(prefix="ff_main_job_"))
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    out = {b: {"wall": np.inf, "run": np.inf} for b in BACKENDS}
+    out = {b: {"wall": np.inf, "run": np.inf, "cpu": np.inf} for b in BACKENDS}
     try:
         for _ in range(repeats):
             for b in BACKENDS:
@@ -1338,13 +1401,14 @@ def main_job(repeats: int) -> dict:
                 scene.write_text(
                     _toml({**MAIN_SCENE, "solver": {**MAIN_SCENE["solver"], "backend": b}})
                 )
-                wall = _cli(
+                wall, cpu = _cli_timed(
                     ["run", str(scene), "--out", str(tmp / b), "--overwrite", "--no-progress"],
                     env,
                     tmp,
                 )
                 summary = json.loads((tmp / b / "summary.json").read_text())
                 out[b]["wall"] = min(out[b]["wall"], wall)
+                out[b]["cpu"] = min(out[b]["cpu"], cpu)
                 out[b]["run"] = min(out[b]["run"], summary["wall_time"])
                 out[b]["used"] = summary["newton"].get("backend", "snes")
                 out[b]["its_per_step"] = summary["newton"]["iterations_per_step"]
@@ -1414,9 +1478,9 @@ def backends_markdown(results: dict, command: str) -> str:
         "",
         f"Command: `{command}` ({results['wall']:.0f} s, {results['date']}; one core per "
         "process on a shared 2-core machine: compare the numbers of this block, which come "
-        "from one run; ratios move by ±30 % between runs, and load from other jobs inflates "
-        "the steppers' times more than the floor's: the speed-up column is what carries "
-        "over to another machine or load).",
+        "from one run; the floor and the steppers are timed in CPU seconds of the process "
+        "(time.process_time), which load from other jobs inflates far less than wall time; "
+        "the speed-up column is what carries over to another machine).",
         "",
         "Per filament-step, marginal (after 20 warm-up steps), ÷ the LAPACK banded floor of "
         f"one filament's Newton system; each the best of {results['repeats']} rounds that "
@@ -1440,15 +1504,18 @@ def backends_markdown(results: dict, command: str) -> str:
     lines += [
         "",
         "The main job (`fenics-filament run` on the built-in scene: 400 elements × 5 "
-        "filaments, 4500 steps, one core), seconds, the best of two interleaved runs each:",
+        "filaments, 4500 steps, one core), seconds, the best of two interleaved runs each; "
+        "the CPU seconds of the whole process (start-up included) are what other jobs on a "
+        "shared machine do not inflate:",
         "",
-        "| backend | run (summary.json wall_time) | wall (with start-up) | its/step |",
-        "|---|---:|---:|---:|",
+        "| backend | run (summary.json wall_time) | wall (with start-up) | CPU (with start-up) "
+        "| its/step |",
+        "|---|---:|---:|---:|---:|",
     ]
     for b in BACKENDS:
         lines.append(
             f"| {job[b]['used']} | {job[b]['run']:.1f} | {job[b]['wall']:.1f} "
-            f"| {job[b]['its_per_step']:.2f} |"
+            f"| {job[b].get('cpu', float('nan')):.1f} | {job[b]['its_per_step']:.2f} |"
         )
     up = results["start_up"]
     lines += [
@@ -1485,6 +1552,8 @@ def backends_markdown(results: dict, command: str) -> str:
 def run_backends(args) -> None:
     """``--backends``: measure both backends and rewrite the generated block of the doc."""
     t_start = time.perf_counter()
+    global CLOCK
+    CLOCK = time.process_time
     repeats = 2 if args.quick else 3
     results = {"date": time.strftime("%Y-%m-%d %H:%M"), "repeats": repeats}
     results["backends"] = backends(1.0 if args.quick else 2.0, repeats)
@@ -1558,7 +1627,9 @@ def main():
             "# Throughput of the Brownian stepper\n\n"
             + BACKENDS_INTRO
             + kept
-            + "\n\n## The SNES backend in detail\n\n"
+            + "\n"
+            + COMPILED_LEVERS
+            + "## The SNES backend in detail\n\n"
             "Written by `benchmarks/bench_throughput.py`. The paper's filament (L0 = 20 µm, "
             "293 K, pinned–roller, τ = 1 pN, Δt = 0.01 s), default scheme "
             "(implicit_euler_gibbs), MIP tangent, solver rtol = 1e-6, "
