@@ -152,3 +152,14 @@ def soft_stiffness(v, eta, dv, deta, theta_n, t0, EI, tension, dx):
     d_gamma = ufl.dot(reissner.reference_tangent_derivative(dv, t0), t2)
     bend = EI * reissner.reference_tangent_derivative(eta, t0)
     return (bend * reissner.reference_tangent_derivative(deta, t0) + tension * gamma * d_gamma) * dx
+
+
+def transverse_curvature_stiffness(v, dv, theta_n, curvature, dx):
+    r"""The potential's part of :math:`K_{soft}` (docs/dynamics.md, Eq. (D19)).
+
+    :math:`\int k_\perp\,(\mathbf v\cdot\mathbf t_2)(d\mathbf v\cdot\mathbf t_2)\,ds` with
+    the nodal rule ``dx``, :math:`k_\perp = \mathbf t_2\cdot\nabla\nabla V\,\mathbf t_2` at
+    :math:`\theta_n` (a P1 ``curvature``).
+    """
+    _, t2 = reissner.director_frame(theta_n)
+    return curvature * ufl.dot(v, t2) * ufl.dot(dv, t2) * dx

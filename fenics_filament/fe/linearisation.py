@@ -67,3 +67,74 @@ def sine_mode_functionals(system, free, modes) -> np.ndarray:
             if int(dof) in index:
                 A[row, index[int(dof)]] = 2.0 / f.elements * np.sin(n * np.pi * si / f.length)
     return A
+
+
+class QuasiStaticBalance:
+    r"""The section forces of the static balance of a shape, docs/dynamics.md Eq. (D19).
+
+    For every filament, element e between its nodes e and e+1 (ordered along s)
+    carries the section force of the static balance of the part beyond it,
+
+    .. math::
+        \mathbf n_e = \mathbf n(L) - \sum_{i > e} w_i\,\big(\nabla V(\mathbf r_i) - \mathbf f\big),
+
+    the nodal (trapezoidal) version of :math:`\mathbf n(s) = \mathbf n(L) - \int_s^L
+    (\nabla V - \mathbf f)\,ds'` (``f`` the dead line load), and its axial force
+    :math:`N_e = \mathbf n_e\cdot\mathbf t_1(\theta_e)` at the element's one-point
+    rotation. :math:`\mathbf n(L)` is the right end's applied force, plus, on a
+    roller opposite a pinned end, the roller's reaction :math:`R\,\mathbf e_y` from
+    the moment balance :math:`\sum_e \Delta\mathbf r_e\times\mathbf n_e = -(M_0 + M_L)`
+    (the sum of the rotational equations). Only these supports are statically
+    determinate: :attr:`determinate` is False for the others (pinned–pinned,
+    clamped–roller, …), whose axial force the shape alone does not fix.
+    """
+
+    def __init__(self, system, element_space, node_weight):
+        supports = system.supports
+        self.determinate = supports.right.type == "free" or (
+            supports.right.type == "roller" and supports.left.type == "pinned"
+        )
+        self.roller = supports.right.type == "roller"
+        self.end_force = np.array(supports.right.force, dtype=float)
+        self.end_moments = supports.left.moment + supports.right.moment
+        self.line_load = np.array(system.filament.line_load, dtype=float)
+        self.node_dofs = system.node_dofs
+        self.node_weight = np.asarray(node_weight, dtype=float)
+        self._system = system
+        X = system.node_coordinates
+        # Nodes of each filament along s (filaments lie along x at distinct y).
+        rows = np.round(X[:, 1], 9)
+        self.filaments = [
+            np.flatnonzero(rows == y)[np.argsort(X[rows == y, 0])] for y in np.unique(rows)
+        ]
+        # The DG0 dof of each element, in the same order.
+        mid = element_space.tabulate_dof_coordinates()[:, :2]
+        lookup = {(round(p[0], 9), round(p[1], 9)): k for k, p in enumerate(mid)}
+        self.elements = [
+            np.array(
+                [lookup[(round(p[0], 9), round(p[1], 9))] for p in 0.5 * (X[n[:-1]] + X[n[1:]])]
+            )
+            for n in self.filaments
+        ]
+
+    def axial_force(self, w: np.ndarray, grad_V: np.ndarray | None = None) -> np.ndarray:
+        """N_e per DG0 dof for the state ``w`` (W dof array); ``grad_V`` per node, or None."""
+        positions = self._system.nodal_positions(w)
+        theta = w[self.node_dofs[:, 2]]
+        out = np.empty(sum(len(e) for e in self.elements))
+        for nodes, cells in zip(self.filaments, self.elements, strict=True):
+            load = -np.broadcast_to(self.line_load, (len(nodes), 2))
+            if grad_V is not None:
+                load = load + grad_V[nodes]
+            g = self.node_weight[nodes, None] * load
+            beyond = np.cumsum(g[::-1], axis=0)[::-1][1:]  # Σ_{i > e} for e = 0 … N−1
+            dr = np.diff(positions[nodes], axis=0)
+            n_end = self.end_force.copy()
+            if self.roller:  # Σ_e Δr_e × (n(L) + R e_y − F_e) = −(M_0 + M_L)
+                cross = dr[:, 0] * beyond[:, 1] - dr[:, 1] * beyond[:, 0]
+                moment = np.sum(dr[:, 0] * n_end[1] - dr[:, 1] * n_end[0] - cross)
+                n_end[1] += (-self.end_moments - moment) / np.sum(dr[:, 0])
+            n = n_end - beyond
+            theta_e = 0.5 * (theta[nodes[:-1]] + theta[nodes[1:]])
+            out[cells] = n[:, 0] * np.cos(theta_e) + n[:, 1] * np.sin(theta_e)
+        return out

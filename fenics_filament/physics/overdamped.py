@@ -21,12 +21,13 @@ import warnings
 from dataclasses import asdict, dataclass
 
 import numpy as np
+import scipy.linalg
 import ufl
 from dolfinx import fem
 
 from fenics_filament.fe.compiled import CompiledBackendWarning, compiled_newton
 from fenics_filament.fe.coupling import PotentialCoupling
-from fenics_filament.fe.linearisation import assembled
+from fenics_filament.fe.linearisation import QuasiStaticBalance, assembled
 from fenics_filament.fe.newton import NewtonFailure, solve_checked
 from fenics_filament.fe.problem import fixed_dofs, free_dofs, overdamped_problem
 from fenics_filament.fe.system import FilamentSystem
@@ -56,6 +57,21 @@ class StepFailure(RuntimeError):
         super().__init__(
             f"system {system}, step {step}: Newton failed even on substeps of 1/2^{depth} "
             f"of the step; last residual norm {cause.residual:.3e} ({hint})"
+        )
+
+
+class NoiseCovarianceRefused(StepFailure):
+    """A step whose noise covariance 2kTΔt(C + ½ΔtK_soft) is not positive (Eq. (D19))."""
+
+    def __init__(self, system: int, step: int, dt: float, stable: float):
+        self.system, self.step, self.depth, self.residual = system, step, 0, float("nan")
+        self.largest_step = stable
+        RuntimeError.__init__(
+            self,
+            f"system {system}, step {step}: the thermal impulse covariance "
+            f"2kT dt (C + dt K_soft/2) of implicit_euler_gibbs is not positive at "
+            f"dt = {dt:g} s (compressed elements or a concave potential make K_soft "
+            f"negative); lower time.dt below {stable:.3g} s",
         )
 
 
@@ -153,9 +169,6 @@ class OverdampedStepper:
         if params.backend == "compiled":
             self._use_compiled(params)
         self.stiffness_noise = built.stiffness_noise
-        self.compressed_elements = 0
-        if self.stiffness_noise is not None:
-            self.set_reference_tension()
 
         # Nodal maps (the system's) and trapezoidal node weights w_i = ∫ φ_i ds (Eq. (D3)).
         self.ux, self.uy, self.th = system.node_dofs.T
@@ -163,6 +176,9 @@ class OverdampedStepper:
         weights = fem.assemble_vector(fem.form((q[0] + q[1] + q[2]) * system.dx_nodal)).array
         self.node_weight = weights[self.th].copy()
         self.size = system.dof_count
+        self.compressed_elements, self.banded_noise, self._balance = 0, False, None
+        if self.stiffness_noise is not None:
+            self.set_reference_tension()
         self.noise = (
             ThermalNoise(seed, system_index, dt, self.size, noise_sign) if self.kT > 0 else None
         )
@@ -199,58 +215,192 @@ class OverdampedStepper:
         self.compiled, self.backend = compiled, "compiled"
 
     def set_reference_tension(self) -> None:
-        r"""Scales of the soft-stiffness loads (Eq. (D14)) from the current state's tension.
+        r""":math:`K_{soft}` of the soft-stiffness loads about the current state, Eq. (D19).
 
-        Per element :math:`\sqrt{k_BT\,EI/h}` (moment) and :math:`\sqrt{k_BT\,N^+/h}`
-        (transverse force), with :math:`N` the axial force :math:`EA\,\Gamma_1` of the
-        current state (a run calls this at its start, the static equilibrium of
-        the end loads). A compressed element (N < 0) has no string stiffness to
-        sample: its transverse force is zero, and :attr:`compressed_elements`
-        counts such elements (the run reports them: the stationary law is then
-        not exact).
+        Bending, the string stiffness of the axial force :math:`N_e` of every element
+        and, in a potential, the transverse curvature :math:`k_{\perp,i} = \mathbf t_2
+        \cdot\nabla\nabla V\,\mathbf t_2` at the nodes. :math:`N_e` is the
+        quasi-static axial force of the current shape
+        (:class:`fenics_filament.fe.linearisation.QuasiStaticBalance`) where the
+        supports make the balance determinate (a free right end; pinned–roller),
+        else :math:`EA\,\Gamma_1` of the current state — never the axial force of a
+        time step's solution. A run calls this at its start (the static equilibrium
+        of the end loads: :math:`N_e = \tau` pinned–roller); in a potential
+        :meth:`set_stiffness_noise` calls it again at the start of every (sub)step,
+        since the potential's forces move with the shape.
+
+        Without a potential and with every :math:`N_e \ge 0` the loads are drawn per
+        element (Eq. (D14)); otherwise (:attr:`banded_noise`) the step's whole
+        thermal impulse is drawn from a banded Cholesky factor of
+        :math:`2k_BT\,h\,(C + \tfrac12 h K_{soft})`. :attr:`compressed_elements`
+        counts the elements with :math:`N_e < 0`.
         """
+        if self._balance is None:
+            self._set_up_noise()
         system = self.system
-        system.mip_base.x.array[:] = system.w.x.array
-        system.mip_step.x.array[:] = 0.0
-        system.update_section_forces()
-        tension = system.section_forces.x.array.reshape(-1, 2)[:, 0].copy()
+        w = system.w.x.array
+        grad = None
+        if self.coupling is not None:
+            scale = float(self.coupling.scale.value)
+            _, grad, hess = self.coupling.field.evaluate(system.nodal_positions(w))
+            grad, hess = scale * grad, scale * hess
+            theta = w[self.th]
+            t2 = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
+            curvature = np.einsum("ni,nij,nj->n", t2, hess, t2)
+            self.transverse_curvature.x.array[:] = curvature[self._curvature_nodes]
+        if self._balance.determinate:
+            tension = self._balance.axial_force(w, grad)
+        else:
+            system.mip_base.x.array[:] = w
+            system.mip_step.x.array[:] = 0.0
+            system.update_section_forces()
+            tension = system.section_forces.x.array.reshape(-1, 2)[:, 0].copy()
+        self.compressed_elements = int(np.sum(tension < 0))
+        self.reference_tension.x.array[:] = tension
+        self.banded_noise = self.coupling is not None or self.compressed_elements > 0
+        self._transverse_scale = np.sqrt(self.kT * np.maximum(tension, 0.0) / self._element_length)
+
+    def _set_up_noise(self) -> None:
+        """The fixed pieces of the soft-stiffness noise: spaces, forms, orderings (once)."""
+        system = self.system
         moment, _ = self.stiffness_noise
         S = moment.function_space
         cell = ufl.TestFunction(S)
         h = fem.assemble_vector(fem.form(cell * ufl.dx(domain=system.mesh))).array
-        EI = system.filament.bending_stiffness
-        self.compressed_elements = int(np.sum(tension < 0))
+        self._element_length = h
+        self._moment_scale = np.sqrt(self.kT * system.filament.bending_stiffness / h)
+        self._balance = QuasiStaticBalance(system, S, self.node_weight)
         self.reference_tension = fem.Function(S, name="reference_tension")
-        self.reference_tension.x.array[:] = np.maximum(tension, 0.0)
-        self._moment_scale = np.sqrt(self.kT * EI / h)
-        self._transverse_scale = np.sqrt(self.kT * self.reference_tension.x.array / h)
-
-    def noise_stiffness(self, sparse: bool = False):
-        r""":math:`K_{soft}` on the free dofs: the soft-stiffness loads have covariance
-        :math:`k_BT\,K_{soft}` (Eq. (D14); for tests and the linear analysis)."""
-        system = self.system
         v, eta = system.test_functions()
         trial = ufl.TrialFunction(system.W)
         dv, deta = ufl.as_vector((trial[0], trial[1])), trial[2]
         _, theta_n = system.split(self.w_n)
-        self.w_n.x.array[:] = system.w.x.array
-        form = forms_overdamped.soft_stiffness(
+        soft = forms_overdamped.soft_stiffness(
             v, eta, dv, deta, theta_n, system.t0, system.EI, self.reference_tension,
             system.dx_reduced,
         )  # fmt: skip
-        free = free_dofs(system)
-        M = assembled(form, sparse)
-        return M[free][:, free] if sparse else M[np.ix_(free, free)]
+        self.transverse_curvature = None
+        if self.coupling is not None:
+            P1 = fem.functionspace(system.mesh, ("Lagrange", 1))
+            self.transverse_curvature = fem.Function(P1, name="transverse_curvature")
+            self._curvature_nodes = system.nodes_of(P1)
+            soft = soft + forms_overdamped.transverse_curvature_stiffness(
+                v, dv, theta_n, self.transverse_curvature, system.dx_nodal
+            )
+        self._soft_form = fem.form(soft)
+        # Free dofs node by node along each filament: K_soft and C are banded there.
+        free = set(free_dofs(system).tolist())
+        order = np.concatenate([system.node_dofs[n].ravel() for n in self._balance.filaments])
+        self._band_dofs = np.array([d for d in order if d in free], dtype=np.int64)
+        self._band_index = np.full(self.size, -1, dtype=np.int64)
+        self._band_index[self._band_dofs] = np.arange(len(self._band_dofs))
+        self._dof_weight = np.zeros(self.size)
+        for k in range(3):
+            self._dof_weight[system.node_dofs[:, k]] = self.node_weight
+        pattern = fem.assemble_matrix(self._soft_form).to_scipy().tocoo()
+        rows, cols = self._band_index[pattern.row], self._band_index[pattern.col]
+        inside = (rows >= 0) & (cols >= 0)
+        self._bandwidth = max(int(np.max(np.abs(rows[inside] - cols[inside]))), 1)
+
+    def noise_stiffness(self, sparse: bool = False):
+        r""":math:`K_{soft}` on the free dofs: the soft-stiffness loads have covariance
+        :math:`k_BT\,K_{soft}` (Eq. (D19); for tests and the linear analysis), about
+        the state of the last :meth:`set_reference_tension`."""
+        self.w_n.x.array[:] = self.system.w.x.array
+        free = free_dofs(self.system)
+        M = fem.assemble_matrix(self._soft_form)
+        if sparse:
+            return M.to_scipy().tocsr()[free][:, free]
+        return M.to_dense()[np.ix_(free, free)]
 
     def set_stiffness_noise(self, step: int, path: tuple[int, ...]) -> None:
-        """Draw the per-element soft-stiffness loads of (sub)step ``path`` of ``step``."""
+        """Draw the soft-stiffness loads of (sub)step ``path`` of ``step`` (Eqs. (D14), (D19)).
+
+        Per element, or with :attr:`banded_noise` the whole thermal impulse of the
+        (sub)step, FDT part included, from the banded Cholesky factor of
+        ``2 kT h (C + h K_soft / 2)``; it replaces the nodal thermal load of
+        :meth:`set_thermal_load`. Call it after that, at the start of the step.
+        """
         if self.stiffness_noise is None:
             return
         moment, transverse = self.stiffness_noise
+        if self.coupling is not None:
+            self.set_reference_tension()
         n = moment.x.array.size
-        z = self.noise.stiffness_normals(step, path, 2 * n)
-        moment.x.array[:] = self._moment_scale * z[:n]
-        transverse.x.array[:] = self._transverse_scale * z[n:]
+        if not self.banded_noise:
+            z = self.noise.stiffness_normals(step, path, 2 * n)
+            moment.x.array[:] = self._moment_scale * z[:n]
+            transverse.x.array[:] = self._transverse_scale * z[n:]
+            return
+        moment.x.array[:] = 0.0
+        transverse.x.array[:] = 0.0
+        h = float(self.dt.value)
+        impulse = self._banded_impulse(step, path, h)
+        f = self.thermal.x.array
+        f[:] = 0.0
+        f[self._band_dofs] = impulse / (h * self._dof_weight[self._band_dofs])
+        if self.fixman is not None:
+            theta = self.w_n.x.array[self.th]
+            f[self.th] += fixman_moments(self.fixman, theta, self.kT) / self.node_weight
+        self.thermal.x.scatter_forward()
+
+    def _banded_impulse(self, step: int, path: tuple[int, ...], h: float) -> np.ndarray:
+        r"""An impulse of covariance :math:`2k_BT\,h\,(C + \tfrac12 hK_{soft})` on the
+        free dofs (band order), or :class:`NoiseCovarianceRefused` where that is not
+        positive definite (Eq. (D19))."""
+        ab = self._banded_covariance(h)
+        try:
+            factor = scipy.linalg.cholesky_banded(ab, lower=True)
+        except np.linalg.LinAlgError:
+            raise NoiseCovarianceRefused(
+                self.system_index, step, h, self._largest_stable_step()
+            ) from None
+        z = self.noise.stiffness_normals(step, path, factor.shape[1])
+        y = factor[0] * z
+        for k in range(1, factor.shape[0]):
+            y[k:] += factor[k, :-k] * z[:-k]
+        return np.sqrt(2.0 * self.kT * h) * y
+
+    def _banded_covariance(self, h: float) -> np.ndarray:
+        """``C + h K_soft / 2`` on the free dofs in lower banded storage (band order)."""
+        self.w_n.x.array[:] = self.system.w.x.array
+        K = fem.assemble_matrix(self._soft_form).to_scipy().tocoo()
+        rows, cols = self._band_index[K.row], self._band_index[K.col]
+        keep = (rows >= 0) & (cols >= 0) & (rows >= cols)
+        m = len(self._band_dofs)
+        ab = np.zeros((self._bandwidth + 1, m))
+        np.add.at(ab, (rows[keep] - cols[keep], cols[keep]), 0.5 * h * K.data[keep])
+        # The lumped drag C (Eq. (D3)) of the start of the step, node by node.
+        theta = self.w_n.x.array[self.th]
+        c, s = np.cos(theta), np.sin(theta)
+        zp, zn, zr = self.zeta
+        blocks = (
+            (self.ux, self.ux, zp * c * c + zn * s * s),
+            (self.uy, self.uy, zp * s * s + zn * c * c),
+            (self.uy, self.ux, (zp - zn) * c * s),
+            (self.th, self.th, np.full_like(theta, zr)),
+        )
+        for a, b, value in blocks:
+            i, j = self._band_index[a], self._band_index[b]
+            both = (i >= 0) & (j >= 0)
+            i, j, value = i[both], j[both], (self.node_weight * value)[both]
+            np.add.at(ab, (np.abs(i - j), np.minimum(i, j)), value)
+        return ab
+
+    def _largest_stable_step(self) -> float:
+        """2/|λ_min| of K_soft φ = λ C φ: the largest h with C + h K_soft / 2 positive."""
+        K = self.noise_stiffness()
+        ab = self._banded_covariance(0.0)
+        m = ab.shape[1]
+        C = np.zeros((m, m))
+        for k in range(ab.shape[0]):
+            idx = np.arange(m - k)
+            C[idx + k, idx] = C[idx, idx + k] = ab[k, : m - k]
+        band = self._band_index[free_dofs(self.system)]
+        Kb = np.zeros((m, m))
+        Kb[np.ix_(band, band)] = K
+        lowest = float(scipy.linalg.eigh(Kb, C, eigvals_only=True, subset_by_index=[0, 0])[0])
+        return 2.0 / abs(lowest) if lowest < 0 else np.inf
 
     @property
     def system_index(self) -> int:
@@ -430,7 +580,9 @@ class OverdampedStepper:
         y_{n+1} = (C - \tfrac12\Delta t K_{mid})\,y_n + \xi` (Eq. (D12));
         implicit Euler has :math:`K_{mid} = 0`. From the residual's
         derivatives at :math:`w = w_n`: :math:`K_{mid} = 2\,\partial F/\partial w_n`,
-        :math:`K_{end} = \partial F/\partial w - \tfrac12 K_{mid}`.
+        :math:`K_{end} = \partial F/\partial w - \tfrac12 K_{mid}`. With a potential
+        coupling its Hessian joins :math:`K_{end}` (:math:`K_{mid}` for the midpoint,
+        which takes the field at :math:`w_{n+1/2}`).
         """
         w = self.system.w
         self.w_n.x.array[:] = w.x.array
@@ -443,6 +595,14 @@ class OverdampedStepper:
             K_mid = 0.0 * d_w
         K_end = d_w - 0.5 * K_mid
         C = assembled(ufl.derivative(self._forms.drag_form, w), sparse) * float(self.dt.value)
+        if self.coupling is not None:  # the potential's Hessian, where the step takes it
+            self.coupling.update(w.x.array)
+            factor = float(self.coupling.jacobian_factor.value)
+            hessian = assembled(self.coupling.jacobian(), sparse) / factor
+            if self.scheme == "midpoint":
+                K_mid = K_mid + hessian
+            else:
+                K_end = K_end + hessian
         free = free_dofs(self.system)
 
         def cut(M):
