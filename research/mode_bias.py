@@ -14,6 +14,9 @@ ends (continuum rates (κz⁴ + τz²)/ζ⊥). The seeds run one after the other
 several processes with different ``--seeds`` and ``--save``/``--load`` to use more
 cores.
 
+``--parallel-scale F``: ζ_∥ = F × 2πη (the axial FDT loads, and with them the noise of
+the step's axial force, scale by √F; docs/notes/2026-12-frozen-constraint-study.md).
+
 ``--reweight X [X ...]`` (measurement of a model, docs/notes/2026-12-frozen-constraint-study.md,
 "What a finite step does to the law"): each step past the burn-in is also weighted by
 1/√det G_slow(θ), G_slow the drag metric of the slow bending modes (the cosine modes of
@@ -39,7 +42,9 @@ L0, TAU = 20.0, 1.0
 BANDS = ((1, 2), (3, 7), (8, 20), (21, 60), (61, 150), (151, 300), (301, None))
 
 
-def scene_for(elements: int, dt: float, steps: int, isotropic: bool = False):
+def scene_for(
+    elements: int, dt: float, steps: int, isotropic: bool = False, parallel_scale: float = 1.0
+):
     table = {
         "filament": {"length": L0, "elements": elements},
         "supports": {
@@ -51,6 +56,8 @@ def scene_for(elements: int, dt: float, steps: int, isotropic: bool = False):
     }
     if isotropic:  # ζ_∥ = ζ_⊥ = 4πη (η = 1e-3 pN s/µm²): a Gibbs law would not change
         table["drag"] = {"parallel": 4e-3 * np.pi}
+    elif parallel_scale != 1.0:  # ζ_∥ = scale × 2πη: the axial FDT loads scale by √scale
+        table["drag"] = {"parallel": parallel_scale * 2e-3 * np.pi}
     return scene_from_mapping(table)
 
 
@@ -190,6 +197,9 @@ def main():
     parser.add_argument("--load", nargs="*", default=[], help="add saved .npz runs")
     parser.add_argument("--isotropic", action="store_true", help="ζ_∥ = ζ_⊥ (4πη)")
     parser.add_argument(
+        "--parallel-scale", type=float, default=1.0, metavar="F", help="ζ_∥ = F × 2πη"
+    )
+    parser.add_argument(
         "--reweight",
         type=float,
         nargs="+",
@@ -200,7 +210,7 @@ def main():
     args = parser.parse_args()
     if args.reweight and (args.save or args.load):
         parser.error("--reweight keeps every step in memory: not with --save/--load")
-    scene = scene_for(args.elements, args.dt, args.steps, args.isotropic)
+    scene = scene_for(args.elements, args.dt, args.steps, args.isotropic, args.parallel_scale)
     runs = [mode_variances(scene, seed, args.burn, args.reweight) for seed in args.seeds]
     if args.reweight:
         gibbs = runs[0][2]
@@ -232,6 +242,8 @@ def main():
     zeta_perp = drag_coefficients(scene.drag, scene.environment, f)[1]
     rate = mode_rates(len(gibbs), f.bending_stiffness, zeta_perp)
     drag = ", isotropic drag" if args.isotropic else ""
+    if args.parallel_scale != 1.0:
+        drag = f", ζ_∥ × {args.parallel_scale:g}"
     runs_text = f"{len(runs)} runs × {args.steps} steps, {args.elements} elements"
     print(f"{runs_text}, Δt = {args.dt:g} s{drag}")
     print("| modes n | share of ΔL | λΔt | bias in band |")

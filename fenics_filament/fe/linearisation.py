@@ -116,25 +116,25 @@ class QuasiStaticBalance:
             )
             for n in self.filaments
         ]
+        # Every filament has the same elements: one (filaments, nodes) array each.
+        self._nodes, self._cells = np.array(self.filaments), np.array(self.elements)
 
     def axial_force(self, w: np.ndarray, grad_V: np.ndarray | None = None) -> np.ndarray:
         """N_e per DG0 dof for the state ``w`` (W dof array); ``grad_V`` per node, or None."""
-        positions = self._system.nodal_positions(w)
-        theta = w[self.node_dofs[:, 2]]
-        out = np.empty(sum(len(e) for e in self.elements))
-        for nodes, cells in zip(self.filaments, self.elements, strict=True):
-            load = -np.broadcast_to(self.line_load, (len(nodes), 2))
-            if grad_V is not None:
-                load = load + grad_V[nodes]
-            g = self.node_weight[nodes, None] * load
-            beyond = np.cumsum(g[::-1], axis=0)[::-1][1:]  # Σ_{i > e} for e = 0 … N−1
-            dr = np.diff(positions[nodes], axis=0)
-            n_end = self.end_force.copy()
-            if self.roller:  # Σ_e Δr_e × (n(L) + R e_y − F_e) = −(M_0 + M_L)
-                cross = dr[:, 0] * beyond[:, 1] - dr[:, 1] * beyond[:, 0]
-                moment = np.sum(dr[:, 0] * n_end[1] - dr[:, 1] * n_end[0] - cross)
-                n_end[1] += (-self.end_moments - moment) / np.sum(dr[:, 0])
-            n = n_end - beyond
-            theta_e = 0.5 * (theta[nodes[:-1]] + theta[nodes[1:]])
-            out[cells] = n[:, 0] * np.cos(theta_e) + n[:, 1] * np.sin(theta_e)
+        nodes = self._nodes
+        positions = self._system.nodal_positions(w)[nodes]  # (filaments, nodes, 2)
+        theta = w[self.node_dofs[:, 2]][nodes]
+        load = -self.line_load if grad_V is None else grad_V[nodes] - self.line_load
+        g = self.node_weight[nodes][..., None] * load
+        beyond = np.cumsum(g[:, ::-1], axis=1)[:, ::-1][:, 1:]  # Σ_{i > e}, e = 0 … N−1
+        dr = np.diff(positions, axis=1)
+        n_end = np.broadcast_to(self.end_force, (len(nodes), 2)).copy()
+        if self.roller:  # Σ_e Δr_e × (n(L) + R e_y − F_e) = −(M_0 + M_L)
+            cross = dr[..., 0] * beyond[..., 1] - dr[..., 1] * beyond[..., 0]
+            moment = np.sum(dr[..., 0] * n_end[:, 1:2] - dr[..., 1] * n_end[:, 0:1] - cross, 1)
+            n_end[:, 1] += (-self.end_moments - moment) / np.sum(dr[..., 0], axis=1)
+        n = n_end[:, None, :] - beyond
+        theta_e = 0.5 * (theta[:, :-1] + theta[:, 1:])
+        out = np.empty(self._cells.size)
+        out[self._cells] = n[..., 0] * np.cos(theta_e) + n[..., 1] * np.sin(theta_e)
         return out

@@ -297,10 +297,31 @@ class OverdampedStepper:
         self._dof_weight = np.zeros(self.size)
         for k in range(3):
             self._dof_weight[system.node_dofs[:, k]] = self.node_weight
-        pattern = fem.assemble_matrix(self._soft_form).to_scipy().tocoo()
-        rows, cols = self._band_index[pattern.row], self._band_index[pattern.col]
-        inside = (rows >= 0) & (cols >= 0)
-        self._bandwidth = max(int(np.max(np.abs(rows[inside] - cols[inside]))), 1)
+        # K_soft is assembled in place; each stored entry's slot in the lower band.
+        self._soft_matrix = fem.create_matrix(self._soft_form)
+        A = self._soft_matrix
+        rb, cb = A.block_size
+        block_rows = np.repeat(np.arange(len(A.indptr) - 1), np.diff(A.indptr))
+        a, b = np.divmod(np.arange(rb * cb), cb)
+        rows = self._band_index[(block_rows[:, None] * rb + a).ravel()]
+        cols = self._band_index[(np.asarray(A.indices)[:, None] * cb + b).ravel()]
+        keep = (rows >= 0) & (cols >= 0) & (rows >= cols)
+        m = len(self._band_dofs)
+        self._bandwidth = max(int(np.max(rows[keep] - cols[keep])), 1)
+        self._band_source = np.flatnonzero(keep)
+        self._band_slot = (rows[keep] - cols[keep]) * m + cols[keep]
+        # The slots of the lumped drag's node blocks (u_x u_x, u_y u_y, u_y u_x, θ θ).
+        self._drag_slots = []
+        for p, q in (
+            (self.ux, self.ux),
+            (self.uy, self.uy),
+            (self.uy, self.ux),
+            (self.th, self.th),
+        ):
+            i, j = self._band_index[p], self._band_index[q]
+            both = (i >= 0) & (j >= 0)
+            slot = np.abs(i - j)[both] * m + np.minimum(i, j)[both]
+            self._drag_slots.append((both, slot))
 
     def noise_stiffness(self, sparse: bool = False):
         r""":math:`K_{soft}` on the free dofs: the soft-stiffness loads have covariance
@@ -308,7 +329,7 @@ class OverdampedStepper:
         the state of the last :meth:`set_reference_tension`."""
         self.w_n.x.array[:] = self.system.w.x.array
         free = free_dofs(self.system)
-        M = fem.assemble_matrix(self._soft_form)
+        M = fem.assemble_matrix(self._soft_form)  # a new matrix: the caller may keep it
         if sparse:
             return M.to_scipy().tocsr()[free][:, free]
         return M.to_dense()[np.ix_(free, free)]
@@ -364,27 +385,25 @@ class OverdampedStepper:
     def _banded_covariance(self, h: float) -> np.ndarray:
         """``C + h K_soft / 2`` on the free dofs in lower banded storage (band order)."""
         self.w_n.x.array[:] = self.system.w.x.array
-        K = fem.assemble_matrix(self._soft_form).to_scipy().tocoo()
-        rows, cols = self._band_index[K.row], self._band_index[K.col]
-        keep = (rows >= 0) & (cols >= 0) & (rows >= cols)
-        m = len(self._band_dofs)
-        ab = np.zeros((self._bandwidth + 1, m))
-        np.add.at(ab, (rows[keep] - cols[keep], cols[keep]), 0.5 * h * K.data[keep])
+        A = self._soft_matrix
+        A.data[:] = 0.0
+        fem.assemble_matrix(A, self._soft_form)
+        ab = np.zeros((self._bandwidth + 1, len(self._band_dofs)))
+        flat = ab.reshape(-1)
+        flat[self._band_slot] = 0.5 * h * A.data[self._band_source]
         # The lumped drag C (Eq. (D3)) of the start of the step, node by node.
         theta = self.w_n.x.array[self.th]
         c, s = np.cos(theta), np.sin(theta)
         zp, zn, zr = self.zeta
-        blocks = (
-            (self.ux, self.ux, zp * c * c + zn * s * s),
-            (self.uy, self.uy, zp * s * s + zn * c * c),
-            (self.uy, self.ux, (zp - zn) * c * s),
-            (self.th, self.th, np.full_like(theta, zr)),
+        w = self.node_weight
+        values = (
+            w * (zp * c * c + zn * s * s),
+            w * (zp * s * s + zn * c * c),
+            w * (zp - zn) * c * s,
+            w * zr,
         )
-        for a, b, value in blocks:
-            i, j = self._band_index[a], self._band_index[b]
-            both = (i >= 0) & (j >= 0)
-            i, j, value = i[both], j[both], (self.node_weight * value)[both]
-            np.add.at(ab, (np.abs(i - j), np.minimum(i, j)), value)
+        for (both, slot), value in zip(self._drag_slots, values, strict=True):
+            flat[slot] += np.broadcast_to(value, both.shape)[both]
         return ab
 
     def _largest_stable_step(self) -> float:
