@@ -163,3 +163,18 @@ def transverse_curvature_stiffness(v, dv, theta_n, curvature, dx):
     """
     _, t2 = reissner.director_frame(theta_n)
     return curvature * ufl.dot(v, t2) * ufl.dot(dv, t2) * dx
+
+
+def shear_soft_stiffness(v, eta, dv, deta, theta_n, t0, GAs, dx):
+    r"""The shear stiffness as a part of :math:`K_{soft}` of the banded impulse:
+    :math:`\int GA_s\,(\gamma - \eta)(d\gamma - d\eta)\,ds`, :math:`\gamma = \mathbf v'\cdot
+    \mathbf t_2(\theta_n)` (the linearised shear strain; one-point rule ``dx``).
+
+    With it the string stiffness of a compressed element is bounded below by the
+    drag of the shape it turns, and :math:`C + \tfrac12\Delta t K_{soft}` stays positive
+    for :math:`\Delta t\,N^2 < 8\,EI\,\zeta_\perp` (docs/dynamics.md, Eq. (D19)).
+    """
+    _, t2 = reissner.director_frame(theta_n)
+    shear = ufl.dot(reissner.reference_tangent_derivative(v, t0), t2) - eta
+    d_shear = ufl.dot(reissner.reference_tangent_derivative(dv, t0), t2) - deta
+    return GAs * shear * d_shear * dx

@@ -137,7 +137,7 @@ def test_banded_impulse_covariance_and_its_refusal():
                 "filament": {"length": 4.0, "elements": 20},
                 "supports": {
                     "left": {"type": "pinned"},
-                    "right": {"type": "roller", "force": [-0.1, 0.0]},
+                    "right": {"type": "roller", "force": [-1.0, 0.0]},
                 },
                 "time": {"dt": DT, "steps": 10},
             }

@@ -37,6 +37,10 @@ from fenics_filament.physics.fixman import FixmanChain, fixman_moments
 from fenics_filament.physics.noise import ThermalNoise
 from fenics_filament.units import thermal_energy
 
+#: The shear stiffness a compressed element's K_soft borrows, in units of its |N_e|
+#: (Eq. (D19)): it keeps the element's negative string stiffness off its zig-zag.
+COMPRESSION_SHEAR = 2.0
+
 #: Thermal-load increments of the continuation retry of a failed solve.
 CONTINUATION_STAGES = 4
 
@@ -257,11 +261,14 @@ class OverdampedStepper:
             tension = system.section_forces.x.array.reshape(-1, 2)[:, 0].copy()
         self.compressed_elements = int(np.sum(tension < 0))
         self.reference_tension.x.array[:] = tension
+        self._shear_weight.x.array[:] = COMPRESSION_SHEAR * np.maximum(-tension, 0.0)
         self.banded_noise = self.coupling is not None or self.compressed_elements > 0
         self._transverse_scale = np.sqrt(self.kT * np.maximum(tension, 0.0) / self._element_length)
+        if self._soft_form is None or self._soft_banded != self.banded_noise:
+            self._set_up_soft_form()
 
     def _set_up_noise(self) -> None:
-        """The fixed pieces of the soft-stiffness noise: spaces, forms, orderings (once)."""
+        """The fixed pieces of the soft-stiffness noise: spaces, the balance (once)."""
         system = self.system
         moment, _ = self.stiffness_noise
         S = moment.function_space
@@ -271,6 +278,17 @@ class OverdampedStepper:
         self._moment_scale = np.sqrt(self.kT * system.filament.bending_stiffness / h)
         self._balance = QuasiStaticBalance(system, S, self.node_weight)
         self.reference_tension = fem.Function(S, name="reference_tension")
+        self._shear_weight = fem.Function(S, name="compression_shear")
+        self.transverse_curvature, self._soft_form = None, None
+        if self.coupling is not None:
+            P1 = fem.functionspace(system.mesh, ("Lagrange", 1))
+            self.transverse_curvature = fem.Function(P1, name="transverse_curvature")
+            self._curvature_nodes = system.nodes_of(P1)
+
+    def _set_up_soft_form(self) -> None:
+        """K_soft's compiled form for :attr:`banded_noise` and, if banded, its band slots."""
+        system = self.system
+        self._soft_banded = self.banded_noise
         v, eta = system.test_functions()
         trial = ufl.TrialFunction(system.W)
         dv, deta = ufl.as_vector((trial[0], trial[1])), trial[2]
@@ -279,15 +297,17 @@ class OverdampedStepper:
             v, eta, dv, deta, theta_n, system.t0, system.EI, self.reference_tension,
             system.dx_reduced,
         )  # fmt: skip
-        self.transverse_curvature = None
+        if self.banded_noise:
+            soft = soft + forms_overdamped.shear_soft_stiffness(
+                v, eta, dv, deta, theta_n, system.t0, self._shear_weight, system.dx_reduced
+            )
         if self.coupling is not None:
-            P1 = fem.functionspace(system.mesh, ("Lagrange", 1))
-            self.transverse_curvature = fem.Function(P1, name="transverse_curvature")
-            self._curvature_nodes = system.nodes_of(P1)
             soft = soft + forms_overdamped.transverse_curvature_stiffness(
                 v, dv, theta_n, self.transverse_curvature, system.dx_nodal
             )
         self._soft_form = fem.form(soft)
+        if not self.banded_noise:
+            return
         # Free dofs node by node along each filament: K_soft and C are banded there.
         free = set(free_dofs(system).tolist())
         order = np.concatenate([system.node_dofs[n].ravel() for n in self._balance.filaments])
