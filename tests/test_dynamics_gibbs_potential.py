@@ -154,3 +154,35 @@ def test_banded_impulse_covariance_and_its_refusal():
     np.linalg.cholesky(C + 0.5 * 0.99 * stable * K_soft)  # positive just below it
     with pytest.raises(np.linalg.LinAlgError):
         np.linalg.cholesky(C + 0.5 * 1.01 * stable * K_soft)  # and not just above
+
+
+@pytest.mark.parametrize(
+    "supports",
+    [
+        {"left": {"type": "clamped"}, "right": {"type": "free", "force": [1.0, 0.4]}},
+        {
+            "left": {"type": "pinned", "moment": 0.05},
+            "right": {"type": "roller", "force": [0.5, 0]},
+        },
+    ],
+)
+def test_quasi_static_axial_force_is_the_static_states_own(supports):
+    """Without a potential, under a line load and end loads that bend the filament
+    (a cantilever with a tip load; pinned–roller with an end moment): the balance of
+    Eq. (D19) gives EAΓ1 of the static state (to 1e-8 pN, against N varying by > 0.1 pN)."""
+    scene = scene_from_mapping(
+        {
+            "filament": {"length": 10.0, "elements": 40, "line_load": [0.02, -0.03]},
+            "supports": supports,
+            "time": {"dt": DT, "steps": 10},
+            "solver": {"rtol": 1e-10},
+        }
+    )
+    stepper = brownian_stepper(scene, seed=3)
+    system = stepper.system
+    system.mip_base.x.array[:] = system.w.x.array
+    system.mip_step.x.array[:] = 0.0
+    system.update_section_forces()
+    tension = system.section_forces.x.array.reshape(-1, 2)[:, 0]
+    assert np.ptp(tension) > 0.1
+    assert np.abs(stepper.reference_tension.x.array - tension).max() < 1e-8
