@@ -236,8 +236,10 @@ class OverdampedStepper:
         Without a potential and with every :math:`N_e \ge 0` the loads are drawn per
         element (Eq. (D14)); otherwise (:attr:`banded_noise`) the step's whole
         thermal impulse is drawn from a banded Cholesky factor of
-        :math:`2k_BT\,h\,(C + \tfrac12 h K_{soft})`. :attr:`compressed_elements`
-        counts the elements with :math:`N_e < 0`.
+        :math:`2k_BT\,h\,(C + \tfrac12 h K_{soft})`, in which a compressed element's
+        :math:`K_{soft}` also carries the shear stiffness ``COMPRESSION_SHEAR`` ×
+        :math:`|N_e|`. :attr:`compressed_elements` counts the elements with
+        :math:`N_e < 0`.
         """
         if self._balance is None:
             self._set_up_noise()
