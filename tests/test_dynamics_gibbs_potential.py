@@ -128,7 +128,7 @@ def test_banded_impulse_covariance_and_its_refusal():
         i = np.arange(ab.shape[1] - k)
         rebuilt[i + k, i] = rebuilt[i, i + k] = ab[k, : len(i)]
     np.testing.assert_allclose(rebuilt[np.ix_(band, band)], dense, atol=1e-12 * np.abs(dense).max())
-    impulse = stepper._banded_impulse(0, (), DT)
+    impulse = stepper._banded_impulse(stepper.noise.stiffness_normals(0, (), 2 * ELEMENTS), 0, DT)
     assert impulse.shape == (len(free),) and np.all(np.isfinite(impulse))
 
     compressed = brownian_stepper(

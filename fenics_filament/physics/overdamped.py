@@ -261,6 +261,10 @@ class OverdampedStepper:
             system.mip_step.x.array[:] = 0.0
             system.update_section_forces()
             tension = system.section_forces.x.array.reshape(-1, 2)[:, 0].copy()
+        if self._start_tension is None:  # what a run without the potential would sample
+            own = self._balance.axial_force(w) if self._balance.determinate else tension
+            self._start_tension = np.maximum(own, 0.0)
+            self._start_scale = np.sqrt(self.kT * self._start_tension / self._element_length)
         self.compressed_elements = int(np.sum(tension < 0))
         self.reference_tension.x.array[:] = tension
         self._shear_weight.x.array[:] = COMPRESSION_SHEAR * np.maximum(-tension, 0.0)
@@ -280,6 +284,7 @@ class OverdampedStepper:
         self._moment_scale = np.sqrt(self.kT * system.filament.bending_stiffness / h)
         self._balance = QuasiStaticBalance(system, S, self.node_weight)
         self.reference_tension = fem.Function(S, name="reference_tension")
+        self._start_tension = None
         self._shear_weight = fem.Function(S, name="compression_shear")
         self.transverse_curvature, self._soft_form = None, None
         if self.coupling is not None:
@@ -310,6 +315,11 @@ class OverdampedStepper:
         self._soft_form = fem.form(soft)
         if not self.banded_noise:
             return
+        self._start_load_form = fem.form(
+            forms_overdamped.stiffness_noise_work(
+                *self.stiffness_noise, theta_n, v, eta, system.t0, system.dx_reduced
+            )
+        )
         # Free dofs node by node along each filament: K_soft and C are banded there.
         free = set(free_dofs(system).tolist())
         order = np.concatenate([system.node_dofs[n].ravel() for n in self._balance.filaments])
@@ -359,10 +369,14 @@ class OverdampedStepper:
     def set_stiffness_noise(self, step: int, path: tuple[int, ...]) -> None:
         """Draw the soft-stiffness loads of (sub)step ``path`` of ``step`` (Eqs. (D14), (D19)).
 
-        Per element, or with :attr:`banded_noise` the whole thermal impulse of the
-        (sub)step, FDT part included, from the banded Cholesky factor of
-        ``2 kT h (C + h K_soft / 2)``; it replaces the nodal thermal load of
-        :meth:`set_thermal_load`. Call it after that, at the start of the step.
+        Per element; or, with :attr:`banded_noise`, the whole thermal impulse of the
+        (sub)step, FDT part included, of covariance ``2 kT h (C + h K_soft / 2)``: the
+        impulse that the per-element loads with the start state's tension and the
+        FDT loads of :meth:`set_thermal_load` would give, recoloured by banded
+        Cholesky factors (:meth:`_banded_impulse`), so that it is drawn from the same
+        random numbers (common random numbers with a run without the potential; the
+        Brownian bridge of a refined step). It replaces the nodal thermal load of
+        :meth:`set_thermal_load`: call it after that, at the start of the step.
         """
         if self.stiffness_noise is None:
             return
@@ -370,46 +384,80 @@ class OverdampedStepper:
         if self.coupling is not None:
             self.set_reference_tension()
         n = moment.x.array.size
+        z = self.noise.stiffness_normals(step, path, 2 * n)
         if not self.banded_noise:
-            z = self.noise.stiffness_normals(step, path, 2 * n)
             moment.x.array[:] = self._moment_scale * z[:n]
             transverse.x.array[:] = self._transverse_scale * z[n:]
             return
+        h = float(self.dt.value)
+        f = self.thermal.x.array
+        fixman = None
+        if self.fixman is not None:  # set_thermal_load added it: not part of the impulse
+            theta = self.w_n.x.array[self.th]
+            fixman = fixman_moments(self.fixman, theta, self.kT) / self.node_weight
+            f[self.th] -= fixman
+        impulse = self._banded_impulse(z, step, h)
         moment.x.array[:] = 0.0
         transverse.x.array[:] = 0.0
-        h = float(self.dt.value)
-        impulse = self._banded_impulse(step, path, h)
-        f = self.thermal.x.array
         f[:] = 0.0
         f[self._band_dofs] = impulse / (h * self._dof_weight[self._band_dofs])
-        if self.fixman is not None:
-            theta = self.w_n.x.array[self.th]
-            f[self.th] += fixman_moments(self.fixman, theta, self.kT) / self.node_weight
+        if fixman is not None:
+            f[self.th] += fixman
         self.thermal.x.scatter_forward()
 
-    def _banded_impulse(self, step: int, path: tuple[int, ...], h: float) -> np.ndarray:
-        r"""An impulse of covariance :math:`2k_BT\,h\,(C + \tfrac12 hK_{soft})` on the
-        free dofs (band order), or :class:`NoiseCovarianceRefused` where that is not
-        positive definite (Eq. (D19))."""
-        ab = self._banded_covariance(h)
+    def _banded_impulse(self, z: np.ndarray, step: int, h: float) -> np.ndarray:
+        r"""The (sub)step's impulse of covariance :math:`2k_BT\,h\,A`,
+        :math:`A = C + \tfrac12 hK_{soft}`, on the free dofs (band order), Eq. (D19).
+
+        From the impulse :math:`b_0 = h(W f_{th} + F(z))` of the FDT loads (the nodal
+        thermal load, ``W`` the node weights) and of the per-element loads of the
+        normals ``z`` with the start state's tension, of covariance
+        :math:`2k_BT\,h\,A_0 = 2k_BT\,h\,L_0L_0^T`: :math:`L\,L_0^{-1} b_0`, with
+        :math:`A = LL^T`. :class:`NoiseCovarianceRefused` where :math:`A` is not
+        positive definite.
+        """
         try:
-            factor = scipy.linalg.cholesky_banded(ab, lower=True)
+            factor = scipy.linalg.cholesky_banded(self._banded_covariance(h), lower=True)
         except np.linalg.LinAlgError:
             raise NoiseCovarianceRefused(
                 self.system_index, step, h, self._largest_stable_step()
             ) from None
-        z = self.noise.stiffness_normals(step, path, factor.shape[1])
-        y = factor[0] * z
+        n = z.size // 2
+        moment, transverse = self.stiffness_noise
+        moment.x.array[:] = self._moment_scale * z[:n]
+        transverse.x.array[:] = self._start_scale * z[n:]
+        load = fem.assemble_vector(self._start_load_form).array
+        b0 = (h * (self._dof_weight * self.thermal.x.array + load))[self._band_dofs]
+        start = scipy.linalg.cholesky_banded(self._banded_covariance(h, start=True), lower=True)
+        white = scipy.linalg.solve_banded((start.shape[0] - 1, 0), start, b0)
+        y = factor[0] * white
         for k in range(1, factor.shape[0]):
-            y[k:] += factor[k, :-k] * z[:-k]
-        return np.sqrt(2.0 * self.kT * h) * y
+            y[k:] += factor[k, :-k] * white[:-k]
+        return y
 
-    def _banded_covariance(self, h: float) -> np.ndarray:
-        """``C + h K_soft / 2`` on the free dofs in lower banded storage (band order)."""
+    def _banded_covariance(self, h: float, start: bool = False) -> np.ndarray:
+        """``C + h K_soft / 2`` on the free dofs in lower banded storage (band order).
+
+        ``start``: K_soft of the per-element loads with the start state's tension
+        (bending and string stiffness only), whose impulse :meth:`_banded_impulse`
+        recolours.
+        """
         self.w_n.x.array[:] = self.system.w.x.array
         A = self._soft_matrix
         A.data[:] = 0.0
-        fem.assemble_matrix(A, self._soft_form)
+        if start:
+            coefficients = [self.reference_tension, self._shear_weight]
+            if self.transverse_curvature is not None:
+                coefficients.append(self.transverse_curvature)
+            saved = [c.x.array.copy() for c in coefficients]
+            for c in coefficients[1:]:
+                c.x.array[:] = 0.0
+            self.reference_tension.x.array[:] = self._start_tension
+            fem.assemble_matrix(A, self._soft_form)
+            for c, values in zip(coefficients, saved, strict=True):
+                c.x.array[:] = values
+        else:
+            fem.assemble_matrix(A, self._soft_form)
         ab = np.zeros((self._bandwidth + 1, len(self._band_dofs)))
         flat = ab.reshape(-1)
         flat[self._band_slot] = 0.5 * h * A.data[self._band_source]
