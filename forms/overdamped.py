@@ -152,3 +152,29 @@ def soft_stiffness(v, eta, dv, deta, theta_n, t0, EI, tension, dx):
     d_gamma = ufl.dot(reissner.reference_tangent_derivative(dv, t0), t2)
     bend = EI * reissner.reference_tangent_derivative(eta, t0)
     return (bend * reissner.reference_tangent_derivative(deta, t0) + tension * gamma * d_gamma) * dx
+
+
+def transverse_curvature_stiffness(v, dv, theta_n, curvature, dx):
+    r"""The potential's part of :math:`K_{soft}` (docs/dynamics.md, Eq. (D19)).
+
+    :math:`\int k_\perp\,(\mathbf v\cdot\mathbf t_2)(d\mathbf v\cdot\mathbf t_2)\,ds` with
+    the nodal rule ``dx``, :math:`k_\perp = \mathbf t_2\cdot\nabla\nabla V\,\mathbf t_2` at
+    :math:`\theta_n` (a P1 ``curvature``).
+    """
+    _, t2 = reissner.director_frame(theta_n)
+    return curvature * ufl.dot(v, t2) * ufl.dot(dv, t2) * dx
+
+
+def shear_soft_stiffness(v, eta, dv, deta, theta_n, t0, GAs, dx):
+    r"""The shear stiffness as a part of :math:`K_{soft}` of the banded impulse:
+    :math:`\int GA_s\,(\gamma - \eta)(d\gamma - d\eta)\,ds`, :math:`\gamma = \mathbf v'\cdot
+    \mathbf t_2(\theta_n)` (the linearised shear strain; one-point rule ``dx``).
+
+    With it the string stiffness of a compressed element is bounded below by the
+    drag of the shape it turns, and :math:`C + \tfrac12\Delta t K_{soft}` stays positive
+    for :math:`\Delta t\,N^2 < 8\,EI\,\zeta_\perp` (docs/dynamics.md, Eq. (D19)).
+    """
+    _, t2 = reissner.director_frame(theta_n)
+    shear = ufl.dot(reissner.reference_tangent_derivative(v, t0), t2) - eta
+    d_shear = ufl.dot(reissner.reference_tangent_derivative(dv, t0), t2) - deta
+    return GAs * shear * d_shear * dx
