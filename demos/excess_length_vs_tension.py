@@ -43,6 +43,20 @@
 # beside it; ``--start athermal`` starts each trajectory from its realisation's
 # athermal equilibrium.
 #
+# ``--equilibrium [τ …]`` also samples the FE model's exact Gibbs law (the sampler of
+# docs/sampling.md) at those tensions (all of the run's if none are given), in the
+# **same realisations** (the field of system k is drawn from ``potential.seed`` and k
+# in both modes): ``--equilibrium-systems`` of them (default ``--systems``; the first
+# ones are the Brownian run's), ``--samples`` recorded proposals per chain (one value,
+# or one per ``--equilibrium`` τ: the weak tensions' chains are slower) after
+# ``--burn-in``, two chains per filament (the straight and the athermal start) for
+# R̂, and ``--replicas`` replicas in the potential amplitude below
+# ``--tempered-below`` pN. The rows then carry the equilibrium ⟨ΔL⟩ (the same
+# quantity as the Brownian column), its SE, the mixing diagnostics and the paired
+# difference equilibrium − Brownian on the shared realisations; a point whose
+# chains fail R̂ or the block-averaging plateau is flagged, not plotted as an
+# equilibrium value.
+#
 # ``--resume`` continues an interrupted run (or slice) from its checkpoints;
 # without ``--resume`` or ``--overwrite`` a folder that holds runs is refused.
 # Writes ``excess_length_vs_tension.csv``, ``excess_length_vs_tension.png`` and,
@@ -75,6 +89,10 @@ FULL = {
     "steps": 50_000,
 }
 
+#: The fraction of a point's filaments that may lack a block-averaging plateau (the
+#: check's chance failures) for the point still to count as mixed (with every R̂ ≤ 1.05).
+PLATEAU_FAILURES_ALLOWED = 0.25
+
 
 def arguments(argv=None):
     parser = argparse.ArgumentParser(description="ΔL against tension (paper Fig. arclength)")
@@ -95,6 +113,22 @@ def arguments(argv=None):
         "--controls", type=int, default=0, help="ensemble.athermal_systems (athermal_twin)"
     )
     parser.add_argument("--start", default="end_load", choices=STARTS, help="ensemble.start")
+    parser.add_argument(
+        "--equilibrium", type=float, nargs="*", metavar="TAU",
+        help="also sample the exact equilibrium at these τ [pN] (none given: every τ)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--equilibrium-systems", type=int, help="realisations sampled (default --systems)"
+    )
+    parser.add_argument(
+        "--samples", type=int, nargs="+", default=[2000],
+        help="sampling.samples per chain: one value, or one per --equilibrium τ",
+    )  # fmt: skip
+    parser.add_argument("--burn-in", type=int, default=500, help="sampling.burn_in")
+    parser.add_argument("--replicas", type=int, default=6, help="sampling.replicas when tempered")
+    parser.add_argument(
+        "--tempered-below", type=float, default=0.1, help="τ [pN] below which --replicas apply"
+    )
     experiments.add_arguments(parser, "τ")
     parser.add_argument("--out", default="results/excess_length_vs_tension")
     args = parser.parse_args(argv)
@@ -105,6 +139,21 @@ def arguments(argv=None):
         if getattr(args, key) is None:
             setattr(args, key, sizes[key])
     experiments.resolve(parser, args, sizes["systems"])
+    if args.equilibrium is not None:
+        if not args.equilibrium:
+            args.equilibrium = list(args.tensions)
+        missing = sorted(set(args.equilibrium) - set(args.tensions))
+        if missing:
+            parser.error(f"--equilibrium: {missing} not among --tensions {args.tensions}")
+        if len(args.samples) not in (1, len(args.equilibrium)):
+            parser.error("--samples: one value or one per --equilibrium τ")
+        if len(args.samples) == 1:
+            args.samples = args.samples * len(args.equilibrium)
+        args.samples = dict(zip(args.equilibrium, args.samples, strict=True))
+        if args.equilibrium_systems is None:
+            args.equilibrium_systems = args.systems
+        if args.slice is not None:
+            parser.error("--equilibrium: not with a slice --systems A:B (run it whole)")
     return args
 
 
@@ -115,30 +164,58 @@ def arguments(argv=None):
 
 
 def scene_for(tension, args, scheme):
+    return scene_from_mapping(scene_table(tension, args, scheme))
+
+
+def scene_table(tension, args, scheme) -> dict:
     steps = args.steps
+    return {
+        "filament": {"length": 20.0, "elements": args.elements, "count": 5, "spacing": 10.0},
+        "supports": {
+            "left": {"type": "pinned"},
+            "right": {"type": "roller", "force": [tension, 0.0]},
+        },
+        "potential": paper_exponential_potential(),
+        "time": {
+            "dt": 0.01,
+            "steps": steps,
+            "burn_in": min(max(200, steps // 10), steps // 2),
+            "scheme": scheme,
+        },
+        "solver": {"rtol": 1e-6},
+        "ensemble": {
+            "systems": args.systems,
+            "seed": 5,
+            "control_variate": args.control_variate,
+            "athermal_systems": args.controls,
+            "start": args.start,
+        },
+        "output": {"xdmf": True},
+    }
+
+
+# ## The equilibrium scene, per tension
+# The same filaments, supports and potential (so the same realisations: system k's
+# field comes from ``potential.seed`` and k in both modes), ``[sampling]`` in place of
+# ``[time]``; the chains' noise from ``ensemble.seed``.
+
+
+def equilibrium_scene_for(tension, args):
+    brownian = scene_table(tension, args, args.scheme)
     return scene_from_mapping(
         {
-            "filament": {"length": 20.0, "elements": args.elements, "count": 5, "spacing": 10.0},
-            "supports": {
-                "left": {"type": "pinned"},
-                "right": {"type": "roller", "force": [tension, 0.0]},
+            "filament": brownian["filament"],
+            "supports": brownian["supports"],
+            "potential": brownian["potential"],
+            "sampling": {
+                "samples": args.samples[tension],
+                "burn_in": args.burn_in,
+                "chains": 2,
+                "replicas": args.replicas if tension < args.tempered_below else 1,
             },
-            "potential": paper_exponential_potential(),
-            "time": {
-                "dt": 0.01,
-                "steps": steps,
-                "burn_in": min(max(200, steps // 10), steps // 2),
-                "scheme": scheme,
-            },
-            "solver": {"rtol": 1e-6},
-            "ensemble": {
-                "systems": args.systems,
-                "seed": 5,
-                "control_variate": args.control_variate,
-                "athermal_systems": args.controls,
-                "start": args.start,
-            },
-            "output": {"xdmf": True},
+            "solver": brownian["solver"],
+            "ensemble": {"systems": args.equilibrium_systems, "seed": 5},
+            "output": {"xdmf": False},
         }
     )
 
@@ -216,6 +293,10 @@ def main(argv=None):
             experiment.summary(scene_for(tau, args, scheme), f"{scheme}_tau_{tau:g}")
             for tau, scheme in runs
         ]
+        sampled = {
+            tau: experiment.summary(equilibrium_scene_for(tau, args), f"equilibrium_tau_{tau:g}")
+            for tau in args.equilibrium or []
+        }
     if experiment.is_slice:
         experiment.finish_slice()
         return None
@@ -223,6 +304,8 @@ def main(argv=None):
         scene = scene_for(tau, args, scheme)
         if comm.rank == 0:
             row = {"tension": tau, "scheme": scheme, **simulated(summary), **theories(scene)}
+            if args.equilibrium is not None and scheme == args.scheme:
+                row |= equilibrium_columns(sampled.get(tau), summary)
             rows.append(row)
             print(
                 f"τ = {tau:g} pN ({scheme}, {row['estimator']}): ΔL = "
@@ -231,6 +314,15 @@ def main(argv=None):
                 f"{row['strong_tension']:.4g}, valley {row['valley']:.4g} µm",
                 flush=True,
             )
+            if row.get("equilibrium_systems"):
+                print(
+                    f"    equilibrium ΔL = {row['equilibrium_mean']:.4g} ± "
+                    f"{row['equilibrium_stderr']:.2g} µm ({row['equilibrium_systems']} systems, "
+                    f"mixed: {row['equilibrium_mixed']}); paired equilibrium − Brownian "
+                    f"{row['paired_difference']:.3g} ± {row['paired_difference_stderr']:.2g} µm "
+                    f"on {row['paired_systems']} realisations",
+                    flush=True,
+                )
     if comm.rank != 0:
         return None
     report = analyse(rows, args)
@@ -242,6 +334,75 @@ def main(argv=None):
     }
     write(rows, report, out)
     return rows, report
+
+
+# ## The equilibrium beside the Brownian value
+# The same quantity as the Brownian column (``simulated``: ⟨−u_x(L0)⟩ without the end
+# load's stretch, with the unresolved modes). A point is *mixed* when every filament's
+# two chains (from the straight and from the athermal state) pass split R̂ ≤ 1.05 and
+# at most a quarter of its filaments lack a block-averaging plateau: the plateau check
+# (a one-σ test between the two top levels) also fails by chance on well-mixed chains
+# (2 of 20 filaments at 5 pN with τ_int ≤ 0.8 proposals), so one failure is no
+# verdict, a majority is. The
+# paired difference is taken per realisation (the mean over a system's filaments; the
+# systems are the independent samples) on the realisations both runs share; the
+# constant shifts of ``simulated`` cancel in it.
+
+
+def system_means(summary) -> dict[int, float]:
+    """The mean ΔL of each system's filaments, by system (realisation) index."""
+    by = {}
+    for f in summary["filaments"]:
+        by.setdefault(f["system"], []).append(f["mean"])
+    return {k: float(np.mean(v)) for k, v in by.items()}
+
+
+def equilibrium_columns(sampled, brownian) -> dict:
+    """The equilibrium columns of a row (NaN where ``sampled`` is None: not sampled).
+
+    ``equilibrium_wall_time``: the sum of the systems' sampling times (kept by a resumed
+    or re-read run, unlike the summary's own ``wall_time``)."""
+    keys = ("mean", "stderr", "systems", "samples", "replicas", "rhat_max")
+    keys += ("filaments_above_rhat", "filaments_without_plateau", "mixed", "wall_time")
+    row = {f"equilibrium_{k}": float("nan") for k in keys}
+    row |= {"paired_systems": 0, "paired_difference": float("nan")}
+    row["paired_filaments_beyond_4se"] = 0
+    row["paired_difference_stderr"] = float("nan")
+    if sampled is None:
+        return row
+    el, values = sampled["excess_length"], simulated(sampled)
+    mixed = el["filaments_above_rhat"] == 0 and (
+        el["filaments_without_plateau"] <= PLATEAU_FAILURES_ALLOWED * el["filaments"]
+    )
+    row |= {
+        "equilibrium_mean": values["mean_with_unresolved_modes"],
+        "equilibrium_stderr": values["stderr"],
+        "equilibrium_systems": values["systems"],
+        "equilibrium_samples": el["averaged_samples"],
+        "equilibrium_replicas": sampled["replicas"],
+        "equilibrium_rhat_max": sampled["rhat"]["max"],
+        "equilibrium_filaments_above_rhat": el["filaments_above_rhat"],
+        "equilibrium_filaments_without_plateau": el["filaments_without_plateau"],
+        "equilibrium_mixed": mixed,
+        "equilibrium_wall_time": sum(r["wall_time"] for r in sampled["systems"]),
+    }
+    eq, bd = system_means(sampled), system_means(brownian)
+    shared = sorted(set(eq) & set(bd))
+    differences = np.array([eq[k] - bd[k] for k in shared])
+    row["paired_systems"] = len(shared)
+    # Filament by filament: the Brownian time mean against the filament's equilibrium
+    # mean, in their combined error (the Brownian one a lower bound without a plateau).
+    by = {(f["system"], f["filament"]): f for f in sampled["filaments"]}
+    gaps = [
+        (f["mean"] - by[key]["mean"]) / np.hypot(f["stderr"], by[key]["stderr"])
+        for f in brownian["filaments"]
+        if (key := (f["system"], f["filament"])) in by
+    ]
+    row["paired_filaments_beyond_4se"] = int(np.sum(np.abs(gaps) > 4))
+    if len(shared) > 1:
+        row["paired_difference"] = float(np.mean(differences))
+        row["paired_difference_stderr"] = float(np.std(differences, ddof=1) / np.sqrt(len(shared)))
+    return row
 
 
 # ## Two regimes, two power laws
@@ -311,6 +472,23 @@ def plot(rows, report, path):
         color="C0",
         label=f"simulation ({report['scheme']})",
     )
+    sampled = [r for r in main_rows if r.get("equilibrium_systems", 0) > 0]
+    # Drawn at 1.15 τ, beside the Brownian point of the same tension.
+    for mixed, style in (
+        (True, {"fmt": "D", "color": "C4", "mfc": "none"}),
+        (False, {"fmt": "x", "color": "0.5"}),
+    ):
+        chosen = [r for r in sampled if bool(r["equilibrium_mixed"]) is mixed]
+        if chosen:
+            ax.errorbar(
+                [1.15 * r["tension"] for r in chosen],
+                [r["equilibrium_mean"] for r in chosen],
+                yerr=[r["equilibrium_stderr"] for r in chosen] if mixed else None,
+                label="exact equilibrium (sampler), same realisations (drawn at 1.15 τ)"
+                if mixed
+                else "sampler, not mixed (R̂ or plateau failed): no equilibrium value",
+                **style,
+            )
     ie = [r for r in rows if r["scheme"] == "implicit_euler"]
     if ie:
         ax.errorbar(

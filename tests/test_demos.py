@@ -64,15 +64,23 @@ def test_excess_length_at_strong_tension_is_the_exact_sum(tmp_path):
     ensemble; SE from the 4 system means, 3 dof), and the disorder part is resolved (the
     thermal part alone is > 4 SE away). The paper's implicit Euler at the same Δt fails the
     same test: its bias (~0.6 of ΔL) is measured at > 4 SE — the test has the power to fail.
-    (With 4 systems, 3 dof, a 4-SE bound is exceeded by chance with probability 0.028,
-    Student t; the seed is fixed.)"""
+    ``--equilibrium``: the exact sampler in the same 4 realisations (the same fields) gives
+    the same quantity within 4 combined SE of the Brownian value, its chains mixed, and
+    the paired difference (per realisation, 3 dof) within 4 of its SE, which pairing makes
+    > 4× smaller than the combined one; the default scheme's frozen-mode bias (+0.5…1.3 %
+    at 400 elements, docs/dynamics.md) is at most ~0.5 paired SE here (measured
+    −0.1 ± 0.2 % of ΔL at 100 elements). (With 4 systems, 3 dof, a 4-SE bound is exceeded
+    by chance with probability 0.028, Student t; the seed is fixed.)"""
+    from fenics_filament.potentials import brownian_evaluation, sample_field
+
     sys.path.insert(0, str(ROOT / "demos"))
     try:
         import excess_length_vs_tension as demo
     finally:
         sys.path.pop(0)
     args = ["--tensions", "5", "--systems", "4", "--steps", "400", "--elements", "100"]
-    rows, report = demo.main([*args, "--compare", "--grid", "3", "--out", str(tmp_path)])
+    sampler = ["--equilibrium", "--samples", "1000", "--burn-in", "300"]
+    rows, report = demo.main([*args, *sampler, "--compare", "--grid", "3", "--out", str(tmp_path)])
     by = {r["scheme"]: r for r in rows}
     gibbs, euler = by["implicit_euler_gibbs"], by["implicit_euler"]
     assert gibbs["systems"] == 4 and gibbs["filaments"] == 20
@@ -82,6 +90,22 @@ def test_excess_length_at_strong_tension_is_the_exact_sum(tmp_path):
     assert abs(euler["mean_with_unresolved_modes"] - euler["strong_tension"]) > 4 * euler["stderr"]
     assert report["implicit_euler_bias"][0]["ratio"] < 0.8
     assert (tmp_path / "excess_length_vs_tension.csv").is_file()
+    parsed = demo.arguments([*args, *sampler])
+    fields = [
+        brownian_evaluation(scene.potential)
+        for scene in (
+            demo.scene_for(5.0, parsed, parsed.scheme),
+            demo.equilibrium_scene_for(5.0, parsed),
+        )
+    ]
+    for k in range(4):  # realisation k of both runs is the same field
+        assert np.array_equal(*(sample_field(p, k).amplitudes for p in fields))
+    assert gibbs["equilibrium_systems"] == 4 and gibbs["paired_systems"] == 4
+    assert gibbs["equilibrium_mixed"] and gibbs["equilibrium_filaments_above_rhat"] == 0
+    combined = np.hypot(se, gibbs["equilibrium_stderr"])
+    assert abs(gibbs["equilibrium_mean"] - dl) < 4 * combined, (gibbs["equilibrium_mean"], dl)
+    paired, paired_se = gibbs["paired_difference"], gibbs["paired_difference_stderr"]
+    assert abs(paired) < 4 * paired_se and paired_se < 0.25 * combined, (paired, paired_se)
 
 
 def test_common_random_numbers_reduce_the_error_of_the_disorder_part(tmp_path):
