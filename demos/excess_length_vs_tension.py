@@ -54,8 +54,8 @@
 # ``--tempered-below`` pN. The rows then carry the equilibrium ⟨ΔL⟩ (the same
 # quantity as the Brownian column), its SE, the mixing diagnostics and the paired
 # difference equilibrium − Brownian on the shared realisations; a point whose
-# chains fail R̂ or the block-averaging plateau is flagged, not plotted as an
-# equilibrium value.
+# chains fail R̂ (or, in more than a quarter of its filaments, the block-averaging
+# plateau) is flagged, not plotted as an equilibrium value.
 #
 # ``--resume`` continues an interrupted run (or slice) from its checkpoints;
 # without ``--resume`` or ``--overwrite`` a folder that holds runs is refused.
