@@ -8,7 +8,7 @@ realisation 0 of the paper's exponential potential (``paper_exponential_potentia
 five filaments 10 µm apart, ``hermite_table`` evaluation), or without it
 (``--no-potential``). Per filament (the first ``--filaments`` of the five):
 
-- the sampler (:mod:`fenics_filament.sampling`, as ``EquilibriumTask`` runs it:
+- the sampler (`fenics_filament.sampling`, as ``EquilibriumTask`` runs it:
   pCNL from the straight state, δ adapted in ``--burn-in`` proposals, then
   ``--samples`` recorded; ``--replicas`` > 1: replica exchange in V0 (rungs
   ``(k/(K − 1))^p``, ``--ladder-power`` p); ``--chains 2``:

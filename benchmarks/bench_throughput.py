@@ -63,7 +63,7 @@ SPACING = 10.0
 #: paper's exponential one (V0 = 0.175 pN, ξ = 1.6 µm, 43 × 72 = 3096 modes), with the
 #: default evaluation (``auto``: what ``fenics-filament run`` resolves it to, recorded
 #: per row), the exponential one also with the exact ``direct`` series, in a sine box
-#: covering the filaments (see :func:`box`).
+#: covering the filaments (see `box`).
 POTENTIALS = {
     "none": None,
     "force_controlled": {
@@ -97,7 +97,7 @@ def scene_for(
     elements: int, count: int, potential: str = "none", steps: int = 100, systems=1, backend="snes"
 ):
     """The benchmark scene; ``backend`` the Newton backend (``snes``: the instrumented sections
-    wrap SNES callbacks; :func:`backends` compares both)."""
+    wrap SNES callbacks; `backends` compares both)."""
     table = {
         "filament": {"length": L0, "elements": elements, "count": count, "spacing": SPACING},
         "supports": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},
@@ -117,7 +117,7 @@ def build(
     """(stepper, start state) as the Brownian task builds them (static start, realisation 0).
 
     The Newton settings are the run's (``io.scene.brownian_solver``: the thermal step
-    test) unless ``solver`` (a :class:`Solver`) is given; the potential's ``auto``
+    test) unless ``solver`` (a `Solver`) is given; the potential's ``auto``
     evaluation is resolved as the run resolves it (``stepper.evaluation``).
     ``ordering``: the LU ordering instead of the default (``natural``), e.g. ``nd``.
     """
@@ -228,7 +228,7 @@ TOLERANCES = (
 
 
 def newton_tolerance_error(elements: int, count: int, steps: int) -> list[dict]:
-    """Paired runs (same start, same noise) under each of :data:`TOLERANCES`.
+    """Paired runs (same start, same noise) under each of `TOLERANCES`.
 
     Per setting: Newton its/step, wall per step, the effective ``xtol``, and the
     error against the tight reference: mean of ΔL − ΔL_tight over all filament-steps

@@ -11,7 +11,7 @@ tension with ``ensemble.control_variate = "athermal_twin"`` and
 ``athermal_systems`` = ``--controls``. From each run's stored systems both
 controls are evaluated on the same Brownian samples: the athermal twin (μ̂ from
 the M twins) and the exact linear-response ΔL (μ exact), with
-:func:`analysis.control_variates.control_variate_mean`. The cost model
+`analysis.control_variates.control_variate_mean`. The cost model
 (docs/variance_reduction.md): c_b the wall time of one Brownian system's
 trajectory (a system's ``wall_time``, its twin's solve not included), c_a
 that of one athermal control; with the optimal split of a budget between n

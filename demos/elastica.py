@@ -4,7 +4,7 @@
 # as a cantilever under a dead tip force P, for load parameters
 # α = PL²/EI from 0.5 to 10, and compares the tip with the inextensible
 # elastica, whose solution is a pair of elliptic integrals
-# (:func:`fenics_filament.theory.elastica.cantilever_tip_load`).
+# (`fenics_filament.theory.elastica.cantilever_tip_load`).
 #
 # Run it with
 #

@@ -2,20 +2,20 @@
 
 The public API, each name importable from here:
 
-- :func:`load_scene`, :func:`scene_from_mapping`, :func:`main_scene`: a scene
+- `load_scene`, `scene_from_mapping`, `main_scene`: a scene
   (a TOML file, a mapping, the built-in main job), validated and frozen
   (docs/scene.md);
-- :func:`run_scene`: run a scene into a folder, as ``fenics-filament run`` does
+- `run_scene`: run a scene into a folder, as ``fenics-filament run`` does
   (docs/output.md);
-- :class:`FilamentSystem`: the filaments' mesh, P1 (u_x, u_y, θ) space, supports
-  and form pieces; :func:`solve_static`: its static equilibrium;
-- :func:`brownian_stepper`: the Brownian stepper a run of a scene steps with;
-- :func:`sample_field`: realisation k of a scene's quenched potential.
+- `FilamentSystem`: the filaments' mesh, P1 (u_x, u_y, θ) space, supports
+  and form pieces; `solve_static`: its static equilibrium;
+- `brownian_stepper`: the Brownian stepper a run of a scene steps with;
+- `sample_field`: realisation k of a scene's quenched potential.
 
 Importing the package imports neither dolfinx nor MPI: the scene functions and
 ``fenics_filament.theory`` stay light. A name that needs dolfinx imports it on
 first use, after ``dolfinx_solver`` (which must precede dolfinx), here, once.
-The weak forms in pure UFL are :mod:`fenics_filament.forms` (the repository's
+The weak forms in pure UFL are `fenics_filament.forms` (the repository's
 top-level ``forms/`` folder; docs/architecture.md).
 """
 

@@ -23,19 +23,19 @@ Brownian, T = 0, potential 64×64 ``direct``        —        —        —   
 
 so, per rank:
 
-- :data:`BASE_BYTES` ≈ 160 MB (static) / 200 MB (Brownian): Python,
+- `BASE_BYTES` ≈ 160 MB (static) / 200 MB (Brownian): Python,
   dolfinx, PETSc, the compiled forms;
-- :data:`BYTES_PER_ELEMENT` = 1.9 kB per element of the rank's system
+- `BYTES_PER_ELEMENT` = 1.9 kB per element of the rank's system
   (``elements × count``): mesh, spaces, vectors, the sparse Jacobian, the
   SNES and its direct solver (static and Brownian alike: slopes 1.6–1.9 kB);
 - the ΔL series of a Brownian system, ``steps × (count·8 B + ~112 B)``
   (a list of small arrays), up to three times at its end;
 - the potential's ``direct`` evaluation allocates per call a few
-  nodes × modes arrays (:mod:`fenics_filament.potentials.field`):
-  :data:`BYTES_PER_NODE_MODE` per node and per mode ``(Mx + My)`` (measured
+  nodes × modes arrays (`fenics_filament.potentials.field`):
+  `BYTES_PER_NODE_MODE` per node and per mode ``(Mx + My)`` (measured
   38 B at 8×8, 50 B at 64×64 and ≥ 50 B at 256×256 — ≥ 2.39 GB, stopped
   after 3 min —, 80 002 nodes); the
-  gridded evaluations hold the sampled grid (:data:`BYTES_PER_GRID_POINT`
+  gridded evaluations hold the sampled grid (`BYTES_PER_GRID_POINT`
   per point of ``potential.grid_intervals()``, over the period), ``hermite_table``
   its table (``patches.table_bytes``); ``auto`` is resolved as the run resolves it
   (``direct`` in static solves, ``potentials.brownian_evaluation`` in Brownian runs);
@@ -43,26 +43,26 @@ so, per rank:
   once after the last step on rank 0 for every Brownian scene at T > 0 whose
   supports fix the rigid motions): sparse, banded solves for the linearised
   chain of one filament, n = 3·(elements + 1) unknowns, in blocks of 512
-  columns: :data:`REFERENCE_BYTES_PER_DOF` per unknown (measured 19 kB at
+  columns: `REFERENCE_BYTES_PER_DOF` per unknown (measured 19 kB at
   4 000 elements: 230 MB over the start-up) and
-  :data:`REFERENCE_SECONDS_PER_N2` × n² of time (0.17 s at 400 elements,
+  `REFERENCE_SECONDS_PER_N2` × n² of time (0.17 s at 400 elements,
   14 s at 4 000); skipped beyond ``theory.thermal.MAX_CHAIN_DOFS`` unknowns.
 
 An equilibrium run (``[sampling]``, docs/sampling.md) is modelled by its measured
-start-up (:data:`BASE_BYTES`, the thermal reference included), the system and the
-recorded ΔL, and :data:`SECONDS_PER_ELEMENT_PROPOSAL` per element, proposal, chain
+start-up (`BASE_BYTES`, the thermal reference included), the system and the
+recorded ΔL, and `SECONDS_PER_ELEMENT_PROPOSAL` per element, proposal, chain
 and replica.
 
 The memory estimate is conservative by design (the guard refuses only when
 it exceeds what is free; it does not reserve anything). **The time estimate
 is rough** (± a factor 2–3: Newton iterations per step depend on the
-scene, other jobs share the cores): :data:`SECONDS_PER_ELEMENT_STEP` ≈ 5–9 µs
+scene, other jobs share the cores): `SECONDS_PER_ELEMENT_STEP` ≈ 5–9 µs
 per element and time step (2 ms per filament-step at 400 elements;
 measured 8.6 µs at 2 × 40 000 elements on a shared core), plus for a
-``direct`` potential :data:`SECONDS_PER_NODE_MODE_STEP` per node, mode
+``direct`` potential `SECONDS_PER_NODE_MODE_STEP` per node, mode
 (Mx + My) and step (64×64 against 8×8 at 2 × 40 000 elements: 50 s against
 14.5 s for 20 steps), a static solve
-:data:`SECONDS_PER_ELEMENT_SOLVE` per element, times the systems of the
+`SECONDS_PER_ELEMENT_SOLVE` per element, times the systems of the
 busiest rank, plus ≈ 5 s of start-up (imports, form compilation when not
 cached).
 """

@@ -1,7 +1,7 @@
 """Checks of single scene values: each returns the value or raises SceneError naming the key.
 
-Shared by the scene parser (:mod:`fenics_filament.io.scene`) and the potential
-parameters (:mod:`fenics_filament.potentials.parameters`).
+Shared by the scene parser (`fenics_filament.io.scene`) and the potential
+parameters (`fenics_filament.potentials.parameters`).
 """
 
 import math

@@ -1,4 +1,4 @@
 """The UFL weak forms of fenics-filament (pure UFL: no mesh, no solver).
 
-Installed as :mod:`fenics_filament.forms` (see ``pyproject.toml``).
+Installed as `fenics_filament.forms` (see ``pyproject.toml``).
 """

@@ -9,8 +9,8 @@ external")
     \Pi_V = \int_0^{L_0} V(\mathbf r(s))\,ds, \qquad
     \delta\Pi_V = \int_0^{L_0} \nabla V(\mathbf r(s))\cdot\delta\mathbf r\,ds ,
 
-and the consistent linearisation, with :math:`\delta\mathbf r = \mathbf v` and
-the increment :math:`\Delta\mathbf r = \Delta\mathbf u`,
+and the consistent linearisation, with `\delta\mathbf r = \mathbf v` and
+the increment `\Delta\mathbf r = \Delta\mathbf u`,
 
 .. math::
     \Delta\delta\Pi_V = \int_0^{L_0} \mathbf v\cdot(\nabla\nabla V)\,\Delta\mathbf u\,ds .
@@ -26,15 +26,15 @@ import ufl
 
 
 def potential_energy(V, dx):
-    r""":math:`\int V(\mathbf r)\,ds` (rank-0 form) for the nodal values ``V``."""
+    r"""`\int V(\mathbf r)\,ds` (rank-0 form) for the nodal values ``V``."""
     return V * dx
 
 
 def potential_residual(grad_V, v, dx):
-    r"""Residual term :math:`+\int \nabla V\cdot\mathbf v\,ds` (Eq. eq:sim_virtual_work_pot)."""
+    r"""Residual term `+\int \nabla V\cdot\mathbf v\,ds` (Eq. eq:sim_virtual_work_pot)."""
     return ufl.dot(grad_V, v) * dx
 
 
 def potential_jacobian(hess_V, v, du, dx):
-    r"""Its linearisation :math:`\int \mathbf v\cdot(\nabla\nabla V)\,\Delta\mathbf u\,ds`."""
+    r"""Its linearisation `\int \mathbf v\cdot(\nabla\nabla V)\,\Delta\mathbf u\,ds`."""
     return ufl.dot(v, ufl.dot(hess_V, du)) * dx

@@ -108,10 +108,10 @@ def logdetZ_with_shear(theta, h, P, N, zpar, zperp):
     """ln det of the whole constraint Gram matrix, the rows (Γ1_e, Γ2_e) of every element.
 
     Z = ∇Γ M ∇Γᵀ over the nodal (u, θ) with M the translational mobility of
-    :func:`nodal_mobility` and the rotational 1/(ζ_r w_i); on the manifold ∇Γ1_e = ±t1_e/h,
+    `nodal_mobility` and the rotational 1/(ζ_r w_i); on the manifold ∇Γ1_e = ±t1_e/h,
     ∇Γ2_e = ±t2_e/h on the translations and −½ on the rotations of the element's two
     nodes. Block tridiagonal in 2×2 blocks, determinant by block LU. It checks that
-    dropping the shear block (as :func:`logdetZ` does) changes nothing.
+    dropping the shear block (as `logdetZ` does) changes nothing.
     """
     B = theta.shape[0]
     phi = theta @ P.T
@@ -153,7 +153,7 @@ def frozen_modes_logdet(N, dt, rate_limit, base=logdetZ):
     additional factor √det(F g⁻¹ Fᵀ), g the drag metric of the manifold in the
     coordinates θ_0..θ_{N−1} (``rigid_chain_gibbs.metric_matrix``, dense: O(N³) per
     sample) and F = ∂f/∂x. Returns the function of the samples that
-    :func:`weighted_samples` takes as ``logdet``.
+    `weighted_samples` takes as ``logdet``.
     """
     n = np.arange(1, N + 1)
     z = n * np.pi / rg.L

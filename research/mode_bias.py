@@ -119,7 +119,7 @@ def mode_variances(scene, seed: int, burn: int, rate_limits=()):
     """(⟨a_n²⟩, its error, Gibbs variance) per sine mode, one run of ``seed``.
 
     With ``rate_limits`` also the squares per step and, per limit, the slow-metric
-    log-determinant per step relative to the static state (:func:`slow_metric_logdet`).
+    log-determinant per step relative to the static state (`slow_metric_logdet`).
     """
     stepper = brownian_stepper(scene, seed=seed)
     system = stepper.system

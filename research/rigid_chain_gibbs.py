@@ -128,7 +128,7 @@ def metric_matrix(theta, h, P, N, zpar=ZPAR, zperp=ZPERP):
 
 
 def logmetric(theta, h, P, N):
-    """log √det(Jᵀ C J) on the manifold, coordinates x = θ_0..θ_{N-1} (:func:`metric_matrix`)."""
+    """log √det(Jᵀ C J) on the manifold, coordinates x = θ_0..θ_{N-1} (`metric_matrix`)."""
     return 0.5 * np.linalg.slogdet(metric_matrix(theta, h, P, N)[0])[1]
 
 

@@ -57,3 +57,17 @@ def test_every_repository_path_the_docs_name_exists():
             if not (ROOT / match.group(1)).exists():
                 missing.append(f"{page.relative_to(ROOT)}: {match.group(1)}")
     assert not missing, "\n".join(missing)
+
+
+def test_no_docstring_carries_sphinx_roles():
+    """The docs are not built (docs/index.md): a reference is a dotted path in backquotes,
+    so a Sphinx role (:func:`x`) in the package or the forms would render nowhere."""
+    role = re.compile(r":(?:math|func|class|mod|meth|attr|data|obj|ref|eq):`")
+    found = [
+        f"{path.relative_to(ROOT)}:{number}"
+        for folder in ("fenics_filament", "forms")
+        for path in sorted((ROOT / folder).rglob("*.py"))
+        for number, line in enumerate(path.read_text().splitlines(), 1)
+        if role.search(line)
+    ]
+    assert not found, found

@@ -1,17 +1,17 @@
 r"""Free filament: translational and rotational diffusion of a stiff rod (dynamics.md, (D10)).
 
 Summing the nodal equations removes the internal forces, so the lumped-drag
-centre of mass :math:`\bar{\mathbf r} = \sum_i w_i \mathbf r_i / L` of a
+centre of mass `\bar{\mathbf r} = \sum_i w_i \mathbf r_i / L` of a
 straight rod moves per step by an exactly Gaussian increment with
-:math:`\langle\Delta\bar r_\parallel^2\rangle = 2 k_BT\,\Delta t/(\zeta_\parallel L)`
-along and :math:`2 k_BT\,\Delta t/(\zeta_\perp L)` across the axis. A rigid
-rotation φ about the centre moves node i by :math:`(s_i - L/2)\varphi` across
+`\langle\Delta\bar r_\parallel^2\rangle = 2 k_BT\,\Delta t/(\zeta_\parallel L)`
+along and `2 k_BT\,\Delta t/(\zeta_\perp L)` across the axis. A rigid
+rotation φ about the centre moves node i by `(s_i - L/2)\varphi` across
 the axis and turns its cross-section by φ, so the rotational drag of the
 assembled (trapezoidal) operator is
-:math:`\zeta_\perp \sum_i w_i (s_i - L/2)^2 + \zeta_r L
+`\zeta_\perp \sum_i w_i (s_i - L/2)^2 + \zeta_r L
 = \zeta_\perp (L^3/12 + L h^2/6) + \zeta_r L` and
-:math:`\langle\Delta\varphi^2\rangle = 2 D_r \Delta t` with
-:math:`D_r = k_BT / [\zeta_\perp (L^3/12 + L h^2/6) + \zeta_r L]`
+`\langle\Delta\varphi^2\rangle = 2 D_r \Delta t` with
+`D_r = k_BT / [\zeta_\perp (L^3/12 + L h^2/6) + \zeta_r L]`
 (→ 12 k_BT/(ζ_⊥ L³) for h → 0, ζ_r ≪ ζ_⊥ L²).
 """
 

@@ -2,7 +2,7 @@
 
 References: the exact stationary statistics of implicit Euler for the FE
 chain linearised about the static state (K, C from the forms the stepper
-assembles; G of Eq. (D9)), from :mod:`fenics_filament.theory.thermal`.
+assembles; G of Eq. (D9)), from `fenics_filament.theory.thermal`.
 Every tolerance is a multiple of the block-averaged standard error of the
 sample itself; variances' errors come from the series of squares.
 """

@@ -1,6 +1,6 @@
 """The equilibrium run mode: the [sampling] scene section and the run layer around it.
 
-A scene with ``[sampling]`` runs :class:`EquilibriumTask`; bad input is refused naming
+A scene with ``[sampling]`` runs `EquilibriumTask`; bad input is refused naming
 the field; one rank and two, a slice merged, and an interrupted run resumed give the
 same summary bit for bit (a small potential scene with two chains per filament, one
 from the athermal equilibrium, and two replicas).

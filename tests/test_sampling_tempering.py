@@ -4,8 +4,8 @@ The toy: x ∈ ℝ, reference N(0, 1), −ln π_s(x) = ½x² + s (V(x) − ½x²
 double well V(x) = H ((x/a)² − 1)² + c x (H = 10 k_BT barrier, a = 2, c = 0.5): at
 s = 1 the law is e^{−V}, whose left-well weight ∫_{x<0} e^{−V} / ∫ e^{−V} = 0.876 is
 known by quadrature. The code path is the one the equilibrium run uses
-(:class:`PCNLChain` replicas on the ladder of :func:`amplitude_ladder`, swapped by
-:class:`ReplicaExchange`, read by :func:`chain_statistics`).
+(`PCNLChain` replicas on the ladder of `amplitude_ladder`, swapped by
+`ReplicaExchange`, read by `chain_statistics`).
 """
 
 import numpy as np

@@ -1,7 +1,7 @@
 r"""Fits of measured curves (numpy only): the power laws of the paper's Fig. arclength.
 
 The paper describes ΔL(τ) by two regimes, ``ΔL ∼ τ^a + const`` (weak and
-strong tension, section III, Fig. fig:arclength). :func:`power_law_fit`
+strong tension, section III, Fig. fig:arclength). `power_law_fit`
 fits ``log y = log A + a log x`` by weighted least squares with the
 standard errors of ``y`` propagated to ``log y`` (σ_log = σ/y), and returns
 the exponent with its standard error from the covariance of the fit scaled

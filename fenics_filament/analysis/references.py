@@ -2,15 +2,15 @@ r"""The references a run is compared with: analytic ⟨ΔL⟩ and the deviation 
 
 One module for every reference the summaries carry:
 
-- :func:`thermal_reference`: a Brownian run without a potential — the exact
+- `thermal_reference`: a Brownian run without a potential — the exact
   stationary ⟨ΔL⟩ of the time scheme on the linearised FE chain, the chain's
   Gibbs value and continuum equipartition;
-- :func:`athermal_reference`: an athermal ensemble in a quenched potential —
+- `athermal_reference`: an athermal ensemble in a quenched potential —
   the theory module's exact mode sum for the sampled ensemble, beside the
   paper's printed limits;
-- :func:`deviation`: (measured − reference) in units of an error bar.
+- `deviation`: (measured − reference) in units of an error bar.
 
-Only the theory module (:mod:`fenics_filament.theory`) computes; this module
+Only the theory module (`fenics_filament.theory`) computes; this module
 assembles the FE chain the stepper really solves and feeds it in.
 """
 
@@ -61,14 +61,14 @@ def thermal_reference(scene) -> dict | None:
       (D15)), ``chain_implicit_euler`` for ``implicit_euler``;
     - ``chain_implicit_euler``: the exact stationary mean of implicit Euler at
       the scene's Δt for that chain
-      (:func:`fenics_filament.theory.thermal.implicit_euler_mean_quadratic`);
+      (`fenics_filament.theory.thermal.implicit_euler_mean_quadratic`);
     - ``chain_gibbs``: the same chain's Boltzmann mean (Δt → 0);
     - ``continuum``: equipartition, ΔL_T = Σ k_BT / (2(κ z_n² + τ))
-      (:func:`fenics_filament.theory.thermal.thermal_excess_length`), for a
+      (`fenics_filament.theory.thermal.thermal_excess_length`), for a
       pinned–roller filament under a tension τ = ``scene.end_tension`` > 0;
     - ``known_bias`` (``implicit_euler_gibbs`` only): the frozen-mode metric
       effect the linearised chain cannot show, in words
-      (:data:`FROZEN_MODE_METRIC_EFFECT`).
+      (`FROZEN_MODE_METRIC_EFFECT`).
 
     Each includes the static ΔL (the axial stretch −τL0/EA). None for a scene
     with a potential or at T = 0. The linearised chain has a stationary
@@ -196,13 +196,13 @@ def unresolved_modes(scene: Scene, reference: dict | None = None) -> dict | None
     elements has no bending modes beyond n ≈ N. In equilibrium the
     unresolved modes are independent of the resolved ones, so their exact
     contribution, ``continuum − chain_gibbs`` of the filament at V0 = 0
-    (:func:`thermal_reference`), is added to a measured ⟨ΔL⟩ to estimate the
+    (`thermal_reference`), is added to a measured ⟨ΔL⟩ to estimate the
     continuum answer. With a potential this holds while the potential's
     curvature k is negligible against the bending stiffness of the first
     unresolved mode, κ z_{N+1}⁴ (z_n = nπ/L0): ``validity`` = k / (κ z_{N+1}⁴),
     with k the largest |∂²V/∂y²| of realisation 0 at the filaments' nodes
     (must be ≪ 1). None when no continuum reference exists (T = 0, no
-    pinned–roller under tension). ``reference``: the :func:`thermal_reference`
+    pinned–roller under tension). ``reference``: the `thermal_reference`
     of ``scene`` without its potential, if already computed.
     """
     if scene.is_static or scene.environment.temperature == 0:

@@ -3,18 +3,18 @@ r"""Filament shapes from the XDMF snapshots of a run: sine modes and tangent cor
 A Brownian run with ``output.every = k`` writes, per system, the displacement and
 the rotation θ of every node every k steps (``xdmf/system_NNNN.h5``). The
 paper's mode analysis (section IV A) expands the deflection of a pinned
-filament in sine modes, :math:`y = \sum_n u_n \sin(z_n x)`, :math:`z_n = n\pi/L_0`,
+filament in sine modes, `y = \sum_n u_n \sin(z_n x)`, `z_n = n\pi/L_0`,
 so that the bending energy stored in mode n is
-:math:`E_n^{bend} = \tfrac{L_0}{4}\kappa z_n^4 u_n^2` (Eq. mode-storage) and the
+`E_n^{bend} = \tfrac{L_0}{4}\kappa z_n^4 u_n^2` (Eq. mode-storage) and the
 tangent correlation is
-:math:`\langle \dot y(x_1)\dot y(x_2)\rangle = \sum_n z_n^2 \cos z_n x_1 \cos z_n x_2
+`\langle \dot y(x_1)\dot y(x_2)\rangle = \sum_n z_n^2 \cos z_n x_1 \cos z_n x_2
 \langle u_n^2\rangle` (Eq. nonthermal-persistence-length).
 
 The amplitudes are taken from the **tangent angle** of the deformed centreline,
 the angle φ_e of each element's chord, in the reference arclength s:
-:math:`\theta = \sum_n z_n u_n \cos(z_n s)` and a chord averages θ over its
-element, which multiplies mode n by :math:`\mathrm{sinc}(z_n h/2)` (divided out).
-Then :math:`\tfrac{\kappa}{2}\int \theta'^2 ds = \sum_n E_n^{bend}` (Parseval),
+`\theta = \sum_n z_n u_n \cos(z_n s)` and a chord averages θ over its
+element, which multiplies mode n by `\mathrm{sinc}(z_n h/2)` (divided out).
+Then `\tfrac{\kappa}{2}\int \theta'^2 ds = \sum_n E_n^{bend}` (Parseval),
 whereas a projection of y(s) would understate every mode by
 ⟨cos²θ⟩ ≈ 1 − 2ΔL/L0, since y'' = θ' cos θ (measured: 14 % at τ = 0.1 pN in the
 paper's potential, where ΔL/L0 ≈ 7 %). The beam's own rotation dof is not used:
@@ -63,7 +63,7 @@ def chord_angles(s, positions):
 
 
 def sine_mode_amplitudes(midpoints, angles, length: float, n_modes: int) -> np.ndarray:
-    r""":math:`u_n = \tfrac{2}{L_0 z_n}\int_0^{L_0}\theta\cos(z_n s)\,ds / \mathrm{sinc}(z_n h/2)`,
+    r"""`u_n = \tfrac{2}{L_0 z_n}\int_0^{L_0}\theta\cos(z_n s)\,ds / \mathrm{sinc}(z_n h/2)`,
     (T, n_modes), from the chord angles (midpoint rule on a uniform mesh of elements h)."""
     z = np.arange(1, n_modes + 1) * np.pi / length
     h = midpoints[1] - midpoints[0]
@@ -72,7 +72,7 @@ def sine_mode_amplitudes(midpoints, angles, length: float, n_modes: int) -> np.n
 
 
 def bending_energy_per_mode(amplitude_squared, length: float, kappa: float) -> np.ndarray:
-    r""":math:`E_n^{bend} = \tfrac{L_0}{4}\kappa z_n^4 \langle u_n^2\rangle` (Eq. mode-storage),
+    r"""`E_n^{bend} = \tfrac{L_0}{4}\kappa z_n^4 \langle u_n^2\rangle` (Eq. mode-storage),
     pN·µm."""
     a = np.asarray(amplitude_squared, dtype=float)
     z = np.arange(1, a.size + 1) * np.pi / length
@@ -80,7 +80,7 @@ def bending_energy_per_mode(amplitude_squared, length: float, kappa: float) -> n
 
 
 def tangent_correlation(midpoints, angles, separations, window=(0.25, 0.75)):
-    r"""Measured :math:`G(\Delta) = \langle \phi(x_1)\,\phi(x_1+\Delta)\rangle` of the chord
+    r"""Measured `G(\Delta) = \langle \phi(x_1)\,\phi(x_1+\Delta)\rangle` of the chord
     angles (φ ≈ ẏ to the theory's linear order) for x1 in the bulk.
 
     Averaged over time and over the element midpoints x1 in ``window`` (fractions
@@ -98,7 +98,7 @@ def tangent_correlation(midpoints, angles, separations, window=(0.25, 0.75)):
 def tangent_correlation_from_modes(
     amplitude_squared, length, x1, separations, element: float = 0.0
 ) -> np.ndarray:
-    r""":math:`\sum_n z_n^2\cos(z_n x_1)\cos(z_n (x_1+\Delta))\langle u_n^2\rangle`,
+    r"""`\sum_n z_n^2\cos(z_n x_1)\cos(z_n (x_1+\Delta))\langle u_n^2\rangle`,
     averaged over the x1 given; ``element``: the chord angle over an element of this
     length sees mode n through sinc(z_n h/2), whose square multiplies each term."""
     a = np.asarray(amplitude_squared, dtype=float)
@@ -112,14 +112,14 @@ def tangent_correlation_from_modes(
 
 
 def e_folding_length(separations, G) -> float:
-    r"""The first separation Δ at which :math:`G(\Delta) \le G(0)/e`, linearly interpolated.
+    r"""The first separation Δ at which `G(\Delta) \le G(0)/e`, linearly interpolated.
 
     A model-free decay length of a tangent correlation: for
-    :math:`G \propto e^{-\Delta/\ell}` it is ℓ (Eq. nonthermal-persistence-length);
+    `G \propto e^{-\Delta/\ell}` it is ℓ (Eq. nonthermal-persistence-length);
     for the thermal correlation of an infinite filament under tension τ it is the
-    tension length :math:`\sqrt{\kappa/\tau}` (:math:`G = \frac{k_BT}{2\sqrt{\kappa\tau}}
+    tension length `\sqrt{\kappa/\tau}` (`G = \frac{k_BT}{2\sqrt{\kappa\tau}}
     e^{-\Delta\sqrt{\tau/\kappa}}`); pinned ends of a filament of length L lower G by
-    :math:`k_BT/(L\tau)` at every Δ, which shortens it (tests/test_shapes.py). NaN where
+    `k_BT/(L\tau)` at every Δ, which shortens it (tests/test_shapes.py). NaN where
     G(0) ≤ 0, where G stays above G(0)/e over the separations given
     (``separations[0]`` must be 0), or where a NaN precedes the crossing.
     """

@@ -1,28 +1,28 @@
 r"""Means of correlated time series with honest error bars (numpy only).
 
 Block averaging (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)):
-the series is halved repeatedly into blocks of :math:`2^k` samples; the
-naive standard error of the block means grows with :math:`k` until the
+the series is halved repeatedly into blocks of `2^k` samples; the
+naive standard error of the block means grows with `k` until the
 blocks are longer than the correlation time and then plateaus at the true
 standard error of the mean. We report the largest estimate among the
 levels that still have at least ``min_blocks`` blocks (conservative; the
 plateau value within its own scatter
-:math:`\sigma_k/\sqrt{2(n_k-1)}`). The ratio to the naive error gives the
-integrated autocorrelation time :math:`\tau_{int} = \tfrac12 (\sigma/\sigma_0)^2`
+`\sigma_k/\sqrt{2(n_k-1)}`). The ratio to the naive error gives the
+integrated autocorrelation time `\tau_{int} = \tfrac12 (\sigma/\sigma_0)^2`
 in samples.
 
 **Plateau check.** If the correlation time is not short against the
 longest blocks the estimate is still rising at the last level and
-underestimates the error. :func:`block_analysis` flags this: ``plateau`` is
+underestimates the error. `block_analysis` flags this: ``plateau`` is
 False when the top level exceeds the one below it by more than their
-combined scatter :math:`\sqrt{s_{top}^2 + s_{prev}^2}`,
-:math:`s_k = \sigma_k/\sqrt{2(n_k-1)}`, or when the series is too short to
+combined scatter `\sqrt{s_{top}^2 + s_{prev}^2}`,
+`s_k = \sigma_k/\sqrt{2(n_k-1)}`, or when the series is too short to
 have two levels (< ``2 min_blocks`` samples). Measured on AR(1) series with
-correlation time :math:`\tau` samples (400 seeds each): for n = 2^14 samples
-flagged in 1.5 % of the series for :math:`\tau \le 20` (false alarms),
-10 % at :math:`\tau = n/256`, 37 % at :math:`n/128`, 88 % at :math:`n/64`,
-100 % at :math:`n/32`; for n = 3000 (longest blocks 64 samples) 2 % at
-:math:`\tau = 1`, 7 % at 4, 78 % at 20.
+correlation time `\tau` samples (400 seeds each): for n = 2^14 samples
+flagged in 1.5 % of the series for `\tau \le 20` (false alarms),
+10 % at `\tau = n/256`, 37 % at `n/128`, 88 % at `n/64`,
+100 % at `n/32`; for n = 3000 (longest blocks 64 samples) 2 % at
+`\tau = 1`, 7 % at 4, 78 % at 20.
 """
 
 import numpy as np

@@ -181,10 +181,10 @@ def save_result(path: Path, result: dict, scene: Scene) -> None:
 
 
 def load_result(path: Path) -> dict:
-    """A stored system result as written by :func:`save_result` (with its scene)."""
+    """A stored system result as written by `save_result` (with its scene)."""
     return json.loads(Path(path).read_text())
 
 
 def without_bookkeeping(result: dict) -> dict:
-    """A system result without the scene and fingerprint that :func:`save_result` adds."""
+    """A system result without the scene and fingerprint that `save_result` adds."""
     return {k: v for k, v in result.items() if k not in ("scene", "scene_fingerprint")}

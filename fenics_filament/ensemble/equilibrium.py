@@ -1,10 +1,10 @@
 r"""The equilibrium run: system ``k`` sampled from the FE Gibbs law in realisation ``k``.
 
-:class:`EquilibriumTask` follows the task protocol of
-:mod:`fenics_filament.ensemble.tasks` (``systems``, ``units``, ``run``,
+`EquilibriumTask` follows the task protocol of
+`fenics_filament.ensemble.tasks` (``systems``, ``units``, ``run``,
 ``summarise``), so systems spread over MPI ranks, resume, ``--systems A:B``
 slices and ``merge`` work as for every other run. Per filament of a system:
-``sampling.chains`` chains of the pCNL sampler (:mod:`fenics_filament.sampling`),
+``sampling.chains`` chains of the pCNL sampler (`fenics_filament.sampling`),
 each with ``sampling.replicas`` replicas in the potential amplitude; only the
 physical replica (V0 scale 1) is recorded.
 
@@ -17,7 +17,7 @@ interrupted system has no checkpoint and is sampled again from the start on
 
 **Starts**: chain 0 from the harmonic reference's mean (the straight, stretched
 state); chain 1 from the athermal equilibrium of the realisation
-(:class:`fenics_filament.physics.athermal.CoupledStaticSolver`, the only FE solve of
+(`fenics_filament.physics.athermal.CoupledStaticSolver`, the only FE solve of
 the mode; without a potential the same straight state). The hot loop is numpy only.
 """
 

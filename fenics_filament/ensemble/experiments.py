@@ -2,8 +2,8 @@ r"""The experiment demos' runs: whole, resumed, one slice of a job array, or mer
 
 An experiment demo (``demos/excess_length_vs_tension.py``, ``force_controlled_thermal.py``,
 ``mode_statistics.py``) runs one scene per point (a tension, a parameter set)
-into ``--out``/NAME. :func:`add_arguments` gives every such demo the same
-options and :class:`ExperimentRuns` carries them out for each of its scenes:
+into ``--out``/NAME. `add_arguments` gives every such demo the same
+options and `ExperimentRuns` carries them out for each of its scenes:
 
 - ``--systems N`` (N systems per point, all run) or ``--systems A:B`` (systems
   A … B−1 of an ensemble of ``--ensemble`` systems, default the demo's preset:
@@ -14,13 +14,13 @@ options and :class:`ExperimentRuns` carries them out for each of its scenes:
 - ``--overwrite``: replace it; without either, a folder that holds results is
   refused (the run layer's guard: a demo never replaces runs of another size);
 - ``--merge DIR …``: no runs; each point's summary is merged from the same
-  point of every slice folder (:func:`fenics_filament.ensemble.merge.merge`,
+  point of every slice folder (`fenics_filament.ensemble.merge.merge`,
   the numbers one run of all systems would give) into ``--out``, then the
   figure is drawn;
 - ``--replot``: no runs; the summaries already in ``--out`` are read.
 
 A merged or read summary must be of the scene the demo's options make (else
-:class:`SceneError` naming the keys that differ): a figure is never drawn from
+`SceneError` naming the keys that differ): a figure is never drawn from
 runs of other settings.
 """
 

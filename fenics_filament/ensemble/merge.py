@@ -5,13 +5,13 @@ r"""Merge the slices of a job array into the summary one run of every system wri
 of the slices (``DIR_i/systems/system_KKKK.json``), checks that
 
 - they were all written by one scene (the scene fingerprint of
-  :mod:`fenics_filament.ensemble.checkpoint`; the ``output`` section may
+  `fenics_filament.ensemble.checkpoint`; the ``output`` section may
   differ),
 - no system is in two slices (``system 7 in both DIR_a and DIR_b``),
 - every system of ``ensemble.systems`` is there (``systems 10–19 missing``),
 
 and writes ``DIR/summary.json`` with the task's own
-:meth:`summarise` over the results sorted by system — the numbers are
+`summarise` over the results sorted by system — the numbers are
 bit-identical to those of one run of all systems (a result does not depend
 on the rank or the slice that computed it). Only ``summary.json`` (and the
 run's figure, drawn from the slices' files) are written: the per-system
@@ -39,7 +39,7 @@ _SYSTEM_FILE = re.compile(r"system_(\d{4,})\.json$")
 
 
 def scene_from_summary(recorded: dict) -> Scene:
-    """The scene of a ``summary.json``'s ``scene`` (as resolved) back as a :class:`Scene`."""
+    """The scene of a ``summary.json``'s ``scene`` (as resolved) back as a `Scene`."""
     data = {k: v for k, v in recorded.items() if v is not None}
     data["filament"] = {k: v for k, v in data["filament"].items() if k != "shear_factor"}
     if "time" not in data:
@@ -95,7 +95,7 @@ def _read_slices(dirs: list[Path]) -> tuple[dict, dict, list]:
 def merge(dirs, out, overwrite: bool = False, scene_file=None) -> dict:
     """Write ``out/summary.json`` from the slices in ``dirs``; the summary.
 
-    Raises :class:`SceneError` (one line) for slices of different scenes, a
+    Raises `SceneError` (one line) for slices of different scenes, a
     system in two slices, missing systems, or an ``out/summary.json`` that
     exists without ``overwrite``.
     """

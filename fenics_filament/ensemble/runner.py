@@ -1,6 +1,6 @@
 r"""The ensemble runner: one code path for every scene, over MPI, losing nothing.
 
-:func:`run_scene` runs the task a scene asks for (:mod:`fenics_filament.ensemble.tasks`)
+`run_scene` runs the task a scene asks for (`fenics_filament.ensemble.tasks`)
 for systems ``k`` of a range (all, or a slice ``--systems A:B`` of a job array):
 
 1. **checks first, deletes nothing before they pass**: a folder that holds
@@ -12,17 +12,17 @@ for systems ``k`` of a range (all, or a slice ``--systems A:B`` of a job array):
    (``systems/system_KKKK.json``, with the scene fingerprint), so an
    interruption never costs it, and ``resume`` skips it;
 3. a Brownian system writes atomic checkpoints every
-   :data:`CHECKPOINT_EVERY` steps, on SIGINT/SIGTERM (``stop``), on a step
+   `CHECKPOINT_EVERY` steps, on SIGINT/SIGTERM (``stop``), on a step
    that cannot be solved, and when the per-invocation step budget of
-   :data:`MAX_STEPS_ENV` (a test hook) runs out;
+   `MAX_STEPS_ENV` (a test hook) runs out;
 4. every rank reaches the collectives whatever happened; an incomplete run
    writes ``incomplete.json`` (status, messages, finished systems, how to
-   continue) and raises :class:`RunIncomplete`; a complete one writes
+   continue) and raises `RunIncomplete`; a complete one writes
    ``summary.json`` (rank 0) with the scene as resolved.
 
 A result depends neither on the number of ranks nor on where a run was
 interrupted: each system's noise and field are keyed by its index
-(:mod:`fenics_filament.physics.noise`), its start state is the same.
+(`fenics_filament.physics.noise`), its start state is the same.
 """
 
 import os
@@ -49,7 +49,7 @@ MAX_STEPS_ENV = "FENICS_FILAMENT_MAX_STEPS"
 #: A system's checkpoint is rewritten every this many steps (a constant, not a scene key).
 CHECKPOINT_EVERY = 1000
 
-#: Environment variable overriding :data:`CHECKPOINT_EVERY` (test hook).
+#: Environment variable overriding `CHECKPOINT_EVERY` (test hook).
 CHECKPOINT_EVERY_ENV = "FENICS_FILAMENT_CHECKPOINT_EVERY"
 
 
@@ -64,9 +64,9 @@ class SharedProgress:
     """``progress(n)`` of every rank, counted on rank 0 (never hangs, never raises).
 
     A rank > 0 posts its running total to ``out/.progress/rank_R`` (atomic
-    replace, at most every :data:`PROGRESS_EVERY` s, and once more at the
+    replace, at most every `PROGRESS_EVERY` s, and once more at the
     end); on rank 0 a daemon thread reads the posts every
-    :data:`PROGRESS_EVERY` s and forwards the increase, so the bar moves
+    `PROGRESS_EVERY` s and forwards the increase, so the bar moves
     even while rank 0 waits for the others. A file that cannot be written or
     read is skipped (the bar is then late, never wrong about results).
     """
@@ -197,7 +197,7 @@ def prepare_output(scene: Scene, out: Path, resume: bool, overwrite: bool) -> di
     """Check ``out`` before anything is written; only then clear it if ``overwrite``.
 
     Returns notes for the console and the summary (e.g. a resume with nothing
-    to resume). Raises :class:`SceneError` naming the path and the flag.
+    to resume). Raises `SceneError` naming the path and the flag.
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -267,11 +267,11 @@ def run_scene(
     returns the reason to stop (e.g. a signal's name) or None, polled between
     steps; ``progress(n)`` is told of ``n`` more units done (steps of a
     Brownian system, one static solve; on rank 0 the units of every rank,
-    see :class:`SharedProgress`); ``notify(text)`` (rank 0) is told each
+    see `SharedProgress`); ``notify(text)`` (rank 0) is told each
     note (e.g. a resume with nothing to resume) as soon as it is known.
-    Raises :class:`SceneError` before
+    Raises `SceneError` before
     anything runs when ``out`` or ``systems`` is wrong, and
-    :class:`RunIncomplete` after an interruption or a failure (with
+    `RunIncomplete` after an interruption or a failure (with
     checkpoints and ``incomplete.json`` written).
     """
     out = Path(out)

@@ -1,16 +1,16 @@
 r"""What the ensemble runner runs: one task per kind of scene, one result per system.
 
-A task turns the physics (:mod:`fenics_filament.physics`) into per-system
-results and an ensemble summary; the runner (:mod:`fenics_filament.ensemble.runner`)
+A task turns the physics (`fenics_filament.physics`) into per-system
+results and an ensemble summary; the runner (`fenics_filament.ensemble.runner`)
 deals its systems over MPI ranks, stores each finished system, checkpoints,
-resumes and gathers. Four tasks, chosen by :func:`task_for`:
+resumes and gathers. Four tasks, chosen by `task_for`:
 
-- :class:`StaticTask`: no ``[time]``, no potential — one static equilibrium;
-- :class:`AthermalTask`: no ``[time]``, a potential — system ``k`` is the
+- `StaticTask`: no ``[time]``, no potential — one static equilibrium;
+- `AthermalTask`: no ``[time]``, a potential — system ``k`` is the
   static equilibrium in realisation ``k`` (T = 0, "thermal part absent");
-- :class:`BrownianTask`: a ``[time]`` section — system ``k`` is one Brownian
+- `BrownianTask`: a ``[time]`` section — system ``k`` is one Brownian
   trajectory, with or without a potential (realisation ``k``).
-- :class:`~fenics_filament.ensemble.equilibrium.EquilibriumTask`: a ``[sampling]``
+- `EquilibriumTask`: a ``[sampling]``
   section — system ``k`` sampled exactly from the FE Gibbs law (realisation ``k``).
 
 Every task has ``systems`` (how many), ``units(k)`` (progress units of one
@@ -182,14 +182,14 @@ TIMESERIES_UNITS = {"excess_length": "um", "time": "s"}
 def brownian_stepper(
     scene: Scene, potential=None, solver=None, seed: int | None = None, **options
 ) -> OverdampedStepper:
-    """The stepper of a Brownian run of ``scene``, built as :class:`BrownianTask` builds it.
+    """The stepper of a Brownian run of ``scene``, built as `BrownianTask` builds it.
 
     Its system (``stepper.system``) at the static equilibrium of the end loads; the
-    run's Newton settings (:func:`io.scene.brownian_solver`) unless ``solver``; the
+    run's Newton settings (`io.scene.brownian_solver`) unless ``solver``; the
     ensemble's seed unless ``seed``; the scene's noise sign, substep depth and
     scheme; with ``potential`` (parameters with ``evaluation`` resolved) a coupling
     to its realisation 0 (``stepper.coupling``). ``options``: further
-    :class:`OverdampedStepper` keywords (e.g. ``fixman``). Benchmarks and tests
+    `OverdampedStepper` keywords (e.g. ``fixman``). Benchmarks and tests
     build their steppers here, so that they step what a run steps.
     """
     system = FilamentSystem(scene.filament, scene.supports)
@@ -221,7 +221,7 @@ TWIN_ATOL = 1e-7
 
 
 def twin_solver(scene: Scene) -> Solver:
-    """The Newton settings of an athermal twin: ``solver`` with atol >= :data:`TWIN_ATOL`."""
+    """The Newton settings of an athermal twin: ``solver`` with atol >= `TWIN_ATOL`."""
     return dataclasses.replace(scene.solver, atol=max(scene.solver.atol, TWIN_ATOL))
 
 
@@ -235,8 +235,8 @@ class BrownianTask:
 
     In a potential, system ``k`` may also carry a control (``ensemble.control_variate``,
     docs/variance_reduction.md): its **athermal twin** (``athermal_twin``: the static
-    equilibrium at T = 0 in realisation ``k``, solved as :class:`AthermalTask` solves
-    system ``k``, in the exact field and with :func:`twin_solver`) or its exact **linear response**
+    equilibrium at T = 0 in realisation ``k``, solved as `AthermalTask` solves
+    system ``k``, in the exact field and with `twin_solver`) or its exact **linear response**
     ΔL (``linear_response``, theory.ensemble). With ``ensemble.athermal_systems`` = M
     the task has M systems: ``k < ensemble.systems`` Brownian with their twins,
     the others twins alone (no dynamics), so that the runner deals, stores,
@@ -277,7 +277,7 @@ class BrownianTask:
         statistics; its state stays in ``self._twin.system`` (the athermal start).
 
         Solved in the realisation's exact field (``evaluation = "direct"``, what an
-        athermal run resolves ``auto`` to) with :func:`twin_solver`'s Newton settings.
+        athermal run resolves ``auto`` to) with `twin_solver`'s Newton settings.
         """
         field = sample_field(self.twin_potential, k)
         if self._twin is None:

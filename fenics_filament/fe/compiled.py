@@ -1,15 +1,15 @@
 """The compiled Newton backend of a time step (``solver.backend = "compiled"``).
 
-The same Newton solve as the SNES problem of :func:`fenics_filament.fe.problem.overdamped_problem`
+The same Newton solve as the SNES problem of `fenics_filament.fe.problem.overdamped_problem`
 (its convergence test, MIP section-force update, rotation limit and the
-step-constant part), run in C (:mod:`fenics_filament.fe.compiled_source`): the
+step-constant part), run in C (`fenics_filament.fe.compiled_source`): the
 residual, tangent and section forces are the FFCx kernels of the problem's own
 compiled forms and expression, called by address, so the UFL forms stay the
 only statement of the equations. The linear solve is a block-tridiagonal LU of
 the 3 × 3 node blocks plus one refinement step, where SNES has PETSc's block
 LU plus one refinement; the results agree to round-off (tests/test_compiled.py).
 
-:func:`compiled_newton` builds it, or says in one sentence why it does not
+`compiled_newton` builds it, or says in one sentence why it does not
 apply (then the stepper uses SNES): a distributed mesh, forms with integrals
 other than one over all cells, a mesh whose cells do not join consecutive node
 blocks, no C compiler. A potential is evaluated in C when its evaluation is
@@ -17,7 +17,7 @@ blocks, no C compiler. A potential is evaluated in C when its evaluation is
 Python callback per residual (the coupling's own ``update``).
 
 The library is compiled once per machine with the system C compiler into
-``$FENICS_FILAMENT_CACHE`` (:func:`fenics_filament.potentials.patches.cache_dirs`),
+``$FENICS_FILAMENT_CACHE`` (`fenics_filament.potentials.patches.cache_dirs`),
 keyed by the hash of source, flags and platform.
 """
 
@@ -156,11 +156,11 @@ def _cell_kernel(form) -> int:
 
 
 class CompiledNewton:
-    """The compiled Newton solve of one :class:`~fenics_filament.fe.problem.OverdampedProblem`.
+    """The compiled Newton solve of one `OverdampedProblem`.
 
-    :meth:`solve` advances ``system.w`` as ``solve_checked(built.problem)`` does
-    (returns the iteration count, raises :class:`NewtonFailure`, counts shortened
-    steps in ``problem.rotation_limit``); :meth:`self_check` compares one residual,
+    `solve` advances ``system.w`` as ``solve_checked(built.problem)`` does
+    (returns the iteration count, raises `NewtonFailure`, counts shortened
+    steps in ``problem.rotation_limit``); `self_check` compares one residual,
     Jacobian and section-force evaluation with dolfinx's.
     """
 

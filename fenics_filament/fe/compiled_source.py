@@ -1,4 +1,4 @@
-"""The C source of the compiled Newton solve (:mod:`fenics_filament.fe.compiled`).
+"""The C source of the compiled Newton solve (`fenics_filament.fe.compiled`).
 
 No equation of the model is written here: residual, tangent and MIP section
 forces come from the FFCx ``tabulate_tensor_float64`` kernels of the problem's
@@ -8,8 +8,8 @@ block-tridiagonal matrix (dolfinx's Dirichlet convention: constrained rows
 and columns zero, 1 on the diagonal, residual rows equal to the iterate),
 solves by block LU plus one refinement step (PETSc's ``richardson`` with two
 iterations of an LU preconditioner) and runs the Newton loop of
-:func:`fenics_filament.fe.newton.convergence_test` with the rotation limit of
-:class:`fenics_filament.fe.newton.RotationLimit`.
+`fenics_filament.fe.newton.convergence_test` with the rotation limit of
+`fenics_filament.fe.newton.RotationLimit`.
 """
 
 NEWTON_SOURCE = r"""

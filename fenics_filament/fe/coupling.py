@@ -1,29 +1,29 @@
 r"""Coupling of a filament system to a quenched random potential (paper, section VI.B).
 
 The potential's virtual work, Eq. eq:sim_virtual_work_pot, is added to the
-residual as :math:`+\,s\int \nabla V(\mathbf r)\cdot\delta\mathbf r\,ds` and its
-consistent linearisation :math:`s\int \delta\mathbf r\cdot(\nabla\nabla V)\,\Delta\mathbf u\,ds`
-to the Jacobian (pure UFL in :mod:`fenics_filament.forms.potential`), with
-:math:`s` = :attr:`PotentialCoupling.scale` (a Constant, default 1, that a
+residual as `+\,s\int \nabla V(\mathbf r)\cdot\delta\mathbf r\,ds` and its
+consistent linearisation `s\int \delta\mathbf r\cdot(\nabla\nabla V)\,\Delta\mathbf u\,ds`
+to the Jacobian (pure UFL in `fenics_filament.forms.potential`), with
+`s` = `PotentialCoupling.scale` (a Constant, default 1, that a
 static solve may ramp).
 
 Quadrature: the paper's trapezoidal rule per element (``system.dx_nodal``,
 the two-point GLL rule). The field enters through P1 Functions holding V, ∇V
 and ∇∇V at the nodes; at the GLL points (the nodes) their interpolants are the
 exact nodal values, so the assembled force is exactly
-:math:`\sum_i w_i \nabla V(\mathbf X_i + \mathbf u_i)\cdot\mathbf v_i` with
-trapezoidal weights :math:`w_i`, and it is the exact gradient of the assembled
-energy :math:`\sum_i w_i V(\mathbf X_i + \mathbf u_i)` (tested by finite
+`\sum_i w_i \nabla V(\mathbf X_i + \mathbf u_i)\cdot\mathbf v_i` with
+trapezoidal weights `w_i`, and it is the exact gradient of the assembled
+energy `\sum_i w_i V(\mathbf X_i + \mathbf u_i)` (tested by finite
 differences in ``tests/test_potential_coupling.py``).
 
 Before every residual assembly the Functions are refreshed from the current
-Newton iterate (:meth:`PotentialCoupling.update`): the SNES hook that calls it
-is attached by the problem builder, :mod:`fenics_filament.fe.problem`.
+Newton iterate (`PotentialCoupling.update`): the SNES hook that calls it
+is attached by the problem builder, `fenics_filament.fe.problem`.
 
-Node ↔ dof maps come from :class:`FilamentSystem` (``node_dofs`` from the
+Node ↔ dof maps come from `FilamentSystem` (``node_dofs`` from the
 collapsed component spaces, ``nodes_of`` by coordinates): nothing assumes an
 interleaved layout of W. The system's mesh lives on one process (``COMM_SELF``,
-see :mod:`fenics_filament.fe.system`).
+see `fenics_filament.fe.system`).
 """
 
 from mpi4py import MPI  # noqa: F401  (loads MPI before dolfinx)
@@ -38,11 +38,11 @@ from fenics_filament.potentials import RandomField
 
 
 class PotentialCoupling:
-    """The potential's virtual work on a :class:`FilamentSystem` in one field.
+    """The potential's virtual work on a `FilamentSystem` in one field.
 
     Attributes: ``scale`` (Constant multiplying the residual, the Jacobian and the
     energy), ``V``, ``grad_V``, ``hess_V`` (P1 Functions at the nodes), ``field``
-    (the :class:`RandomField`; :meth:`set_field` swaps it, e.g. per realisation),
+    (the `RandomField`; `set_field` swaps it, e.g. per realisation),
     ``evaluations`` (number of field evaluations so far).
     """
 
@@ -97,8 +97,8 @@ class PotentialCoupling:
     def evaluate_at_midpoint(self, w_n: fem.Function) -> None:
         r"""From now on evaluate the field at the midpoint of ``w_n`` and the iterate.
 
-        The work term becomes :math:`\int \nabla V(\mathbf r_{n+1/2})\cdot\delta\mathbf r\,ds`
-        and its tangent carries the factor ½ of :math:`\partial\mathbf r_{n+1/2}/\partial w`.
+        The work term becomes `\int \nabla V(\mathbf r_{n+1/2})\cdot\delta\mathbf r\,ds`
+        and its tangent carries the factor ½ of `\partial\mathbf r_{n+1/2}/\partial w`.
         """
         self._anchor = w_n
         self.jacobian_factor.value = 0.5
@@ -107,7 +107,7 @@ class PotentialCoupling:
     def update(self, x) -> None:
         """Refresh V, ∇V, ∇∇V at the nodal positions of ``x`` (PETSc Vec or W dof array).
 
-        With :meth:`evaluate_at_midpoint`, at the positions of ``(w_n + x)/2``.
+        With `evaluate_at_midpoint`, at the positions of ``(w_n + x)/2``.
         """
         array = x.array_r if hasattr(x, "array_r") else np.asarray(x)
         if self._anchor is not None:

@@ -1,15 +1,15 @@
 r"""The FE chain linearised about a state: dense K, C, G and mode functionals.
 
-Feeds the exact discrete references of :mod:`fenics_filament.theory.thermal`
+Feeds the exact discrete references of `fenics_filament.theory.thermal`
 (``implicit_euler_*``, ``chain_gibbs_*``) with the matrices the dynamics
 really assembles (docs/dynamics.md, "Linearised chain").
 
 Excess length to second order (Eq. (D9)). For P1 elements with the
-one-point rule, :math:`u_x'` is constant on an element and equals
-:math:`(1+\Gamma_1)\cos\theta_m - \Gamma_2\sin\theta_m - 1` exactly, with
-:math:`\theta_m` the midpoint rotation. With :math:`\langle\Gamma_1\rangle
-= \tau/EA` (up to relative :math:`O(\tau\theta^2/EA)`) and the linear
-shear strain :math:`\Gamma_2 \approx u_y' - \theta_m`,
+one-point rule, `u_x'` is constant on an element and equals
+`(1+\Gamma_1)\cos\theta_m - \Gamma_2\sin\theta_m - 1` exactly, with
+`\theta_m` the midpoint rotation. With `\langle\Gamma_1\rangle
+= \tau/EA` (up to relative `O(\tau\theta^2/EA)`) and the linear
+shear strain `\Gamma_2 \approx u_y' - \theta_m`,
 
 .. math::
     \Delta L = -\sum_e h_e u_x' \approx \Delta L_{static}
@@ -30,7 +30,7 @@ def dense(a) -> np.ndarray:
 
 
 def sparse_matrix(a):
-    """The same as a :class:`scipy.sparse.csr_matrix` (for chains too large for ``dense``)."""
+    """The same as a `scipy.sparse.csr_matrix` (for chains too large for ``dense``)."""
     return fem.assemble_matrix(fem.form(a)).to_scipy().tocsr()
 
 
@@ -42,7 +42,7 @@ def assembled(a, sparse: bool):
 def excess_length_hessian(system, free, sparse: bool = False):
     """G of Eq. (D9) on the free dofs (one filament or several: the sum over all).
 
-    ``sparse``: a :class:`scipy.sparse.csr_matrix` instead of a dense array.
+    ``sparse``: a `scipy.sparse.csr_matrix` instead of a dense array.
     """
     w = system.w
     uy_s = reference_tangent_derivative(w[1], system.t0)
@@ -52,10 +52,10 @@ def excess_length_hessian(system, free, sparse: bool = False):
 
 
 def sine_mode_functionals(system, free, modes) -> np.ndarray:
-    r"""Rows a_n with :math:`u_n = a_n\cdot y`: discrete sine amplitudes of u_y (one filament).
+    r"""Rows a_n with `u_n = a_n\cdot y`: discrete sine amplitudes of u_y (one filament).
 
-    :math:`u_n = (2/N)\sum_i u_y(s_i)\sin(n\pi s_i/L_0)` over the N elements'
-    nodes, the inverse of :math:`u_y(s_i) = \sum_n u_n \sin(n\pi s_i/L_0)`.
+    `u_n = (2/N)\sum_i u_y(s_i)\sin(n\pi s_i/L_0)` over the N elements'
+    nodes, the inverse of `u_y(s_i) = \sum_n u_n \sin(n\pi s_i/L_0)`.
     """
     f = system.filament
     V, _ = system.W.sub(1).collapse()
@@ -78,14 +78,14 @@ class QuasiStaticBalance:
     .. math::
         \mathbf n_e = \mathbf n(L) - \sum_{i > e} w_i\,\big(\nabla V(\mathbf r_i) - \mathbf f\big),
 
-    the nodal (trapezoidal) version of :math:`\mathbf n(s) = \mathbf n(L) - \int_s^L
+    the nodal (trapezoidal) version of `\mathbf n(s) = \mathbf n(L) - \int_s^L
     (\nabla V - \mathbf f)\,ds'` (``f`` the dead line load), and its axial force
-    :math:`N_e = \mathbf n_e\cdot\mathbf t_1(\theta_e)` at the element's one-point
-    rotation. :math:`\mathbf n(L)` is the right end's applied force, plus, on a
-    roller opposite a pinned end, the roller's reaction :math:`R\,\mathbf e_y` from
-    the moment balance :math:`\sum_e \Delta\mathbf r_e\times\mathbf n_e = -(M_0 + M_L)`
+    `N_e = \mathbf n_e\cdot\mathbf t_1(\theta_e)` at the element's one-point
+    rotation. `\mathbf n(L)` is the right end's applied force, plus, on a
+    roller opposite a pinned end, the roller's reaction `R\,\mathbf e_y` from
+    the moment balance `\sum_e \Delta\mathbf r_e\times\mathbf n_e = -(M_0 + M_L)`
     (the sum of the rotational equations). Only these supports are statically
-    determinate: :attr:`determinate` is False for the others (pinned–pinned,
+    determinate: `determinate` is False for the others (pinned–pinned,
     clamped–roller, …), whose axial force the shape alone does not fix.
     """
 

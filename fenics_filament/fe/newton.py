@@ -104,15 +104,15 @@ class RotationLimit:
     r"""Newton globalisation: shorten a Newton step that turns any rotation dof too far.
 
     Registered as the line search's pre-check, it scales the whole Newton step
-    :math:`\delta w` by :math:`\min(1, \theta_{max}/\max_i|\delta\theta_i|)`
+    `\delta w` by `\min(1, \theta_{max}/\max_i|\delta\theta_i|)`
     before it is applied. Near a converged state the steps are small and
     nothing changes (quadratic convergence is kept); far from it, where the
-    linearisation of :math:`\cos\theta, \sin\theta` is meaningless
+    linearisation of `\cos\theta, \sin\theta` is meaningless
     (a step of more than ~0.5 rad), the iterate walks towards the solution
     instead of jumping to an arbitrary winding and diverging. Measured on a
     5 µm filament at 100× room temperature (docs/stress.md): implicit Euler
     from failure after six substep halvings to 300 of 300 steps.
-    :attr:`count` is the number of shortened steps (the runs report it).
+    `count` is the number of shortened steps (the runs report it).
     """
 
     def __init__(self, rotation_dofs: np.ndarray, max_step: float):
@@ -129,7 +129,7 @@ class RotationLimit:
 
 
 def nonlinear_problem(F, w, bcs, params: Solver, name: str, J=None):
-    """A :class:`dolfinx.fem.petsc.NonlinearProblem` with the project's SNES options.
+    """A `dolfinx.fem.petsc.NonlinearProblem` with the project's SNES options.
 
     The Newton matrix is a block AIJ matrix (``baij``) of the (u_x, u_y, θ) node
     blocks: assembly inserts four 3 × 3 blocks per element instead of 36 entries
@@ -150,7 +150,7 @@ def nonlinear_problem(F, w, bcs, params: Solver, name: str, J=None):
 
 
 def solve_checked(problem) -> int:
-    """Solve and return the Newton iteration count; raise :class:`NewtonFailure` on failure."""
+    """Solve and return the Newton iteration count; raise `NewtonFailure` on failure."""
     problem.solve()
     snes = problem.solver
     reason = snes.getConvergedReason()

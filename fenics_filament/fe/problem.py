@@ -1,27 +1,27 @@
 r"""The problem builder: every residual F, its Newton tangent J and every SNES hook.
 
-One place composes the weak forms of :mod:`fenics_filament.forms` into the
+One place composes the weak forms of `fenics_filament.forms` into the
 nonlinear problems the physics solves, and one place attaches what PETSc
 SNES must call during a Newton solve:
 
-- :func:`static_problem`: the equilibrium of a :class:`FilamentSystem`,
+- `static_problem`: the equilibrium of a `FilamentSystem`,
   internal minus external virtual work, plus a potential's virtual work;
-- :func:`overdamped_problem`: one time step of the overdamped Brownian beam
+- `overdamped_problem`: one time step of the overdamped Brownian beam
   (docs/dynamics.md, Eq. (D1)): drag, internal, external, potential and
   thermal virtual work, with the start-of-step state ``w_n``, the step
   ``dt`` (a Constant) and the nodal thermal load (a Function) as data, so
   that one compiled form serves every step, substep and system;
-- :func:`beam_tangent`: the **tangent choice** (``solver.tangent``), written
+- `beam_tangent`: the **tangent choice** (``solver.tangent``), written
   once: the MIP tangent (independent section forces, forms/reissner.py) or
   UFL's consistent derivative;
-- the **SNES hooks**, all attached by :func:`newton_problem`: the MIP section
+- the **SNES hooks**, all attached by `newton_problem`: the MIP section
   force update (SNES update hook, before each Jacobian), the potential's
   refresh from the current iterate (wrapping the residual and Jacobian
   callbacks), an optional residual monitor, and the project's convergence
-  test (:mod:`fenics_filament.fe.newton`).
+  test (`fenics_filament.fe.newton`).
 
 Nothing here steps in time or ramps loads: that is the physics layer
-(:mod:`fenics_filament.physics`).
+(`fenics_filament.physics`).
 """
 
 from dataclasses import dataclass
@@ -74,7 +74,7 @@ def static_problem(
 ):
     """The nonlinear problem of the static equilibrium of ``system``.
 
-    The loads are dead, so the tangent is the beam's (:func:`beam_tangent`)
+    The loads are dead, so the tangent is the beam's (`beam_tangent`)
     plus, with a ``coupling``, the potential's: its Hessian term when
     ``potential_hessian`` (the consistent linearisation), else UFL's
     derivative of the force term, which cannot see that ∇V depends on the
@@ -105,7 +105,7 @@ class OverdampedProblem:
     ``implicit_euler_gibbs`` (None otherwise), ``drag_form`` and
     ``elastic_form`` (elastic − external virtual work) for the linearisation
     of the chain. ``step``: the step-constant affine part of the residual
-    (:class:`StepConstantPart`; ``problem`` solves the per-iteration part plus
+    (`StepConstantPart`; ``problem`` solves the per-iteration part plus
     it), or None on a distributed mesh (``problem`` then solves the whole
     residual).
     """
@@ -137,19 +137,19 @@ def overdamped_problem(
         F(w; w_n, \mathbf f_{th}) = \text{drag}(w - w_n)/\Delta t + \delta\Pi_{int}
         - \delta\Pi_{ext} + \delta\Pi_V - \text{thermal} .
 
-    ``scheme = "implicit_euler"``: :math:`\delta\Pi_{int}` and the potential
+    ``scheme = "implicit_euler"``: `\delta\Pi_{int}` and the potential
     at the end of the step (the paper's scheme); ``"implicit_euler_gibbs"``:
     the same with the soft-stiffness thermal loads of Eq. (D14)
-    (:func:`fenics_filament.forms.overdamped.stiffness_noise_work`), whose
+    (`fenics_filament.forms.overdamped.stiffness_noise_work`), whose
     stationary law is the linearised chain's Gibbs law at any Δt; ``"midpoint"``: the split
     midpoint internal work (stiff section forces at the end of the step,
-    kinematics and bending at :math:`w_{n+1/2}`, forms/overdamped.py) and the
-    potential at :math:`w_{n+1/2}`. The loads are dead, the same in both.
+    kinematics and bending at `w_{n+1/2}`, forms/overdamped.py) and the
+    potential at `w_{n+1/2}`. The loads are dead, the same in both.
     ``zeta`` = (ζ_∥, ζ_⊥, ζ_r) per unit length. The tangent is the drag's
     (exact: θ_n is data) plus the beam's (MIP or consistent, ``params.tangent``)
     plus the potential's Hessian term.
 
-    The residual is split (:class:`StepConstantPart`): drag, external and thermal
+    The residual is split (`StepConstantPart`): drag, external and thermal
     loads, affine in ``w``, are assembled once per solve; the SNES problem holds
     the per-iteration part (internal work, soft-stiffness loads, potential) and
     its callbacks add the constant part. Each part is its own form, so each
@@ -243,22 +243,22 @@ def overdamped_problem(
 
 
 class StepConstantPart:
-    r"""The part of a step's residual that is affine in the iterate: :math:`A w + b`.
+    r"""The part of a step's residual that is affine in the iterate: `A w + b`.
 
-    The drag of docs/dynamics.md Eq. (D1) is affine in :math:`w` (its tensor is
-    frozen at :math:`\theta_n`, data of the step), the external and thermal loads
-    do not depend on :math:`w`: their sum ``residual`` is exactly
-    :math:`A w + b` with the block-diagonal (nodal rule) :math:`A` = ``jacobian``
-    and :math:`b` = ``residual`` at :math:`w = 0`. Both are assembled once per
-    solve (:meth:`refresh`, after the step's data are set) instead of in every
-    Newton iteration, which takes the cos/sin of :math:`\theta_n` out of the
-    per-iteration kernels. ``vector`` (:math:`b`, zero in the constrained rows)
-    is assembled by :meth:`refresh`; :meth:`matrix` assembles :math:`A` (zero
+    The drag of docs/dynamics.md Eq. (D1) is affine in `w` (its tensor is
+    frozen at `\theta_n`, data of the step), the external and thermal loads
+    do not depend on `w`: their sum ``residual`` is exactly
+    `A w + b` with the block-diagonal (nodal rule) `A` = ``jacobian``
+    and `b` = ``residual`` at `w = 0`. Both are assembled once per
+    solve (`refresh`, after the step's data are set) instead of in every
+    Newton iteration, which takes the cos/sin of `\theta_n` out of the
+    per-iteration kernels. ``vector`` (`b`, zero in the constrained rows)
+    is assembled by `refresh`; `matrix` assembles `A` (zero
     constrained rows and columns) into a PETSc matrix of the Newton matrix's
     pattern on first use after a refresh. The compiled backend assembles
-    :math:`A` from ``jacobian_form``'s kernel and :math:`b` from the kernel of
-    ``offset_cell_form`` (the cell integrals of :math:`b`) plus
-    :meth:`rest_vector` (its other integrals: the end loads) itself.
+    `A` from ``jacobian_form``'s kernel and `b` from the kernel of
+    ``offset_cell_form`` (the cell integrals of `b`) plus
+    `rest_vector` (its other integrals: the end loads) itself.
     """
 
     def __init__(self, system: FilamentSystem, residual, jacobian):
@@ -279,7 +279,7 @@ class StepConstantPart:
         self._stale = True
 
     def refresh(self) -> None:
-        """Assemble :math:`b` from the current step data; :math:`A` on its next use."""
+        """Assemble `b` from the current step data; `A` on its next use."""
         compiled = self.offset_form._cpp_object
         self.vector[:] = 0.0
         _cpp.fem.assemble_vector(self.vector, compiled, *_packed(compiled))
@@ -287,7 +287,7 @@ class StepConstantPart:
         self._stale = True
 
     def rest_vector(self) -> np.ndarray | None:
-        """The non-cell integrals of :math:`b` (None if there are none), assembled again
+        """The non-cell integrals of `b` (None if there are none), assembled again
         only when their packed constants or coefficients differ from the last call's."""
         if self._rest_form is None:
             return None
@@ -301,7 +301,7 @@ class StepConstantPart:
         return self._rest_vector
 
     def matrix(self, pattern) -> PETSc.Mat:
-        """:math:`A` in a block matrix of the bilinear form ``pattern``'s sparsity (built once)."""
+        """`A` in a block matrix of the bilinear form ``pattern``'s sparsity (built once)."""
         if self._matrix is None:
             self._matrix = dolfinx.fem.petsc.create_matrix(pattern, kind="baij")
         if self._stale:
@@ -317,7 +317,7 @@ def _attach_step_part(problem, step: StepConstantPart) -> None:
     """Add the step-constant part to ``problem``'s residual and Jacobian callbacks.
 
     Wraps the registered callbacks (the per-iteration forms, with every other
-    hook): the residual gains :math:`A x + b` and the Jacobian :math:`A`, whose
+    hook): the residual gains `A x + b` and the Jacobian `A`, whose
     constrained rows and columns are zero, so dolfinx's Dirichlet rows (``x``
     in the residual, 1 on the diagonal) are kept.
     """
@@ -357,7 +357,7 @@ def newton_problem(
 ):
     """A SNES problem for ``F = 0`` with tangent ``J`` and every hook it needs.
 
-    - the rotation limit of a Newton step (:class:`fe.newton.RotationLimit`,
+    - the rotation limit of a Newton step (`fe.newton.RotationLimit`,
       ``params.max_rotation_step``), as ``problem.rotation_limit``;
     - lean residual and Jacobian callbacks (the same vector and matrix as
       dolfinx's, bit for bit, without its per-call Python generality;

@@ -7,8 +7,8 @@ own connected component. The mesh lives on one MPI process
 over the elements of a 400-element filament.
 
 Unknowns are P1 (u_x, u_y, θ) in one blocked space. The pieces of the
-weak form come from :mod:`fenics_filament.forms.reissner`; the solvers in
-:mod:`fenics_filament.fe.problem` puts them together.
+weak form come from `fenics_filament.forms.reissner`; the solvers in
+`fenics_filament.fe.problem` puts them together.
 """
 
 from dataclasses import dataclass
@@ -66,7 +66,7 @@ class EndDofs:
 class FilamentSystem:
     """Filaments, their P1 (u_x, u_y, θ) unknowns and the beam's form pieces.
 
-    Physical parameters are :class:`dolfinx.fem.Constant` objects so that the
+    Physical parameters are `dolfinx.fem.Constant` objects so that the
     compiled forms survive a change of EA, GA_s, EI or of the load factor.
     """
 
@@ -203,13 +203,13 @@ class FilamentSystem:
         """For each dof block of a P1 ``space`` on this mesh, its node index.
 
         ``f.x.array.reshape(-1, bs)[b]`` holds the value at node
-        ``nodes_of(space)[b]``, where nodes are numbered as :attr:`node_dofs`.
+        ``nodes_of(space)[b]``, where nodes are numbered as `node_dofs`.
         Found by matching coordinates, so no numbering is assumed to agree.
         """
         return _match_nodes(self.node_coordinates, space.tabulate_dof_coordinates())
 
     def nodal_positions(self, x=None) -> np.ndarray:
-        """Current positions X + u of all nodes (numbered as :attr:`node_dofs`), (N, 2).
+        """Current positions X + u of all nodes (numbered as `node_dofs`), (N, 2).
 
         ``x``: a W dof array (default: the state ``w``).
         """
@@ -237,10 +237,10 @@ class FilamentSystem:
         )
 
     def elastic_jacobian(self):
-        """Tangent of :meth:`elastic_residual` for the MIP Newton method.
+        """Tangent of `elastic_residual` for the MIP Newton method.
 
-        :func:`fenics_filament.fe.problem.newton_problem` attaches the section
-        force update it needs (:meth:`update_section_forces`); the
+        `fenics_filament.fe.problem.newton_problem` attaches the section
+        force update it needs (`update_section_forces`); the
         converged solution is the same as with UFL's derivative, reached in a
         fraction of the iterations after large rotation steps.
         """
@@ -265,7 +265,7 @@ class FilamentSystem:
     def update_section_forces(self) -> None:
         """MIP section forces from the strains at ``mip_base`` linearised by ``mip_step``.
 
-        Called by the SNES update hook of :mod:`fenics_filament.fe.problem`, once
+        Called by the SNES update hook of `fenics_filament.fe.problem`, once
         per Newton iteration: the C++ interpolation is called directly, because
         ``Function.interpolate`` builds its ``singledispatch`` dispatcher anew on
         every call (about 20 µs, more than the interpolation itself at 40
@@ -354,7 +354,7 @@ class FilamentSystem:
         """Contour length minus end-to-end x projection of each filament's polygon.
 
         The ΔL of the inextensible theory (Eq. contour-length): unlike
-        :meth:`excess_length` it leaves out the axial stretch (−τL0/EA under a
+        `excess_length` it leaves out the axial stretch (−τL0/EA under a
         tension τ, 1.2e-7 µm for the paper's filament at τ = 0.006 pN). Per
         segment |d| − d_x = d_y² / (|d| + d_x), free of cancellation.
         """

@@ -1,5 +1,5 @@
 """Input and output: the scene (TOML in, validated), summaries (JSON), HDF5 and XDMF, plots.
 
-:mod:`~fenics_filament.io.scene` imports neither dolfinx nor PETSc, so a scene
+`scene` imports neither dolfinx nor PETSc, so a scene
 is validated before any JIT compilation starts.
 """

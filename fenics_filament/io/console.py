@@ -1,6 +1,6 @@
 r"""What a run says on the console: the result block, built from the summary alone.
 
-:func:`result_block` is pure (a summary dict in, text out) so that it is
+`result_block` is pure (a summary dict in, text out) so that it is
 tested without running anything; the CLI prints it on stdout (rank 0) at the
 end of every complete run. It names every number by its key in
 ``summary.json``, so that the console and the file never disagree on what
@@ -17,10 +17,10 @@ an error bar is:
   ``theory.mean_excess_length``;
 - static: ΔL of each filament (no error bar: one deterministic solve).
 
-**Plateau rule** (:func:`steps_for_plateau`). ``excess_length.filaments_without_plateau``
+**Plateau rule** (`steps_for_plateau`). ``excess_length.filaments_without_plateau``
 counts filaments whose block-averaging error had not plateaued (their
 ``stderr`` is too small). Measured on AR(1) series
-(:mod:`fenics_filament.analysis.statistics`), the plateau test flags 10 % of
+(`fenics_filament.analysis.statistics`), the plateau test flags 10 % of
 the series at a correlation time τ = n/256 samples and 88 % at n/64; so we
 ask for ``n ≥ 256·τ_int`` averaged steps, with τ_int the largest
 ``tau_int_samples`` among the flagged filaments, and at least twice the

@@ -1,7 +1,7 @@
 """Output: summary.json and XDMF of the beam state.
 
 XDMF files are written by DOLFINx and then put in the layout every common
-reader understands (:func:`single_collection_xdmf`): ParaView (either XDMF
+reader understands (`single_collection_xdmf`): ParaView (either XDMF
 reader) and ``meshio.xdmf.TimeSeriesReader``.
 """
 
@@ -116,12 +116,12 @@ def single_collection_xdmf(path: str | Path) -> None:
 class BeamWriter:
     """XDMF time series of displacement and rotation of one system (one process).
 
-    On :meth:`close` the file is put in the single-collection layout of
-    :func:`single_collection_xdmf` (ParaView and meshio).
+    On `close` the file is put in the single-collection layout of
+    `single_collection_xdmf` (ParaView and meshio).
     """
 
     def __init__(self, system, path: str | Path):
-        """``system``: a :class:`~fenics_filament.fe.system.FilamentSystem`."""
+        """``system``: a `FilamentSystem`."""
         self.system = system
         self.path = Path(path)
         self.file = io.XDMFFile(MPI.COMM_SELF, str(path), "w")

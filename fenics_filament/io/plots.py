@@ -1,11 +1,11 @@
 """The figure of a run: one PNG per results folder, drawn from what is on disk.
 
-:func:`write_run_figures` is pure file-in/file-out: it reads ``summary.json``'s
+`write_run_figures` is pure file-in/file-out: it reads ``summary.json``'s
 content (passed in), the HDF5 time series and the stored system results of
 ``out`` and writes
 
 - Brownian runs: ``excess_length.png`` — ΔL(t) of the filaments (at most
-  :data:`MAX_TRAJECTORIES`), the running mean after burn-in, the mean ± SE
+  `MAX_TRAJECTORIES`), the running mean after burn-in, the mean ± SE
   of the summary, every reference of ``summary["theory"]`` whose key starts
   with ``chain_`` or is ``continuum`` (labelled by key), and a histogram of
   ΔL after burn-in;

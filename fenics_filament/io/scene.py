@@ -1,9 +1,9 @@
 """Scene files: what to simulate, as a validated, immutable value.
 
 A scene is a TOML file (format documented in docs/scene.md).
-:func:`load_scene` reads one, :func:`scene_from_mapping` validates a parsed
+`load_scene` reads one, `scene_from_mapping` validates a parsed
 table. Every problem (an unknown key, a wrong type, a non-physical value) is
-reported as a :class:`~fenics_filament.errors.SceneError` whose message
+reported as a `SceneError` whose message
 starts with the dotted key, before anything is built or run.
 
 Defaults are the paper's filament (docs/conventions.md, "The filament").
@@ -203,7 +203,7 @@ class Solver:
     atol: float = 1e-12  # residual norm [pN] that counts as converged
     xtol: float = 1e-12  # Newton step (max norm, µm and rad) that counts as converged
     #: Brownian runs at T > 0: a Newton step below this fraction of the rms thermal
-    #: turn of the tangent per step (Eq. D16, :func:`tangent_step`) also counts as
+    #: turn of the tangent per step (Eq. D16, `tangent_step`) also counts as
     #: converged (0: off). The error left is of the step's square (docs/throughput.md).
     xtol_thermal: float = 0.01
     max_iterations: int = 50
@@ -408,7 +408,7 @@ SECTIONS = (
 
 
 def scene_from_mapping(data: dict) -> Scene:
-    """Validate a parsed scene table and return the resolved :class:`Scene`."""
+    """Validate a parsed scene table and return the resolved `Scene`."""
     _reject_unknown(data, set(SECTIONS), "")
     tables = {name: validate.table(data[name], name) for name in SECTIONS if name in data}
 
@@ -541,7 +541,7 @@ def _check_free_translations(scene: Scene) -> None:
 
 
 #: Exact schemes: the largest rms tangent-angle change per step (rad,
-#: :func:`tangent_step` below) they are run at. Measured (docs/stress.md): Newton
+#: `tangent_step` below) they are run at. Measured (docs/stress.md): Newton
 #: follows steps of 0.85 rad (1 µm filament at 100× room temperature, Δt = 10⁻⁴ s)
 #: and fails at 1.1 rad (Δt = 10⁻² s), with the rotation limit of every Newton step.
 MAX_TANGENT_STEP = 1.0
@@ -568,7 +568,7 @@ def tangent_step(scene: Scene, dt: float | None = None) -> float:
 def brownian_solver(scene: Scene) -> Solver:
     """The Newton settings a Brownian run of ``scene`` uses: ``solver`` with the thermal step test.
 
-    ``solver.xtol`` is raised to ``solver.xtol_thermal`` × :func:`tangent_step` (the
+    ``solver.xtol`` is raised to ``solver.xtol_thermal`` × `tangent_step` (the
     rms thermal turn of the tangent per step) at T > 0: Newton stops once its step
     is that small a fraction of the motion the noise makes, an error of the order
     of its square (the iterations it saves and the ⟨ΔL⟩ change it costs:
@@ -746,7 +746,7 @@ MAIN_SCENE = {
 
 
 def main_scene() -> Scene:
-    """The built-in main job (:data:`MAIN_SCENE`)."""
+    """The built-in main job (`MAIN_SCENE`)."""
     return scene_from_mapping(MAIN_SCENE)
 
 

@@ -10,8 +10,8 @@ in the summary). Temperature does not enter a static equilibrium either: the
 result is the T = 0 (athermal, "thermal part absent") shape (docs/conventions.md).
 
 Each system's filaments are solved together (one mesh, one Newton solve): first
-the end loads alone, then the potential ramped in (:class:`CoupledStaticSolver`,
-the two stages of :func:`fenics_filament.physics.static.solve_static` with the coupling
+the end loads alone, then the potential ramped in (`CoupledStaticSolver`,
+the two stages of `fenics_filament.physics.static.solve_static` with the coupling
 attached to the SNES).
 
 Excess length. The summary gives, per filament, the end-displacement
@@ -45,13 +45,13 @@ THEORY_MODES = 256
 class CoupledStaticSolver:
     """Newton solver for the static equilibrium of ``system`` in a potential.
 
-    A :class:`fenics_filament.physics.static.StaticSolver` with the potential as its
+    A `fenics_filament.physics.static.StaticSolver` with the potential as its
     extra term: (1) the end loads alone, so that the tension is in the
     tangent before any transverse load acts (solved once: the same straight,
     tensioned state for every realisation); (2) the potential, ramped by
     ``coupling.scale`` from 0 to 1, with the Hessian term in the Jacobian and
     the coupling's refresh before every residual and Jacobian
-    (:func:`fenics_filament.fe.problem.newton_problem`).
+    (`fenics_filament.fe.problem.newton_problem`).
 
     Built once per rank and reused for every realisation (the forms compile
     once). ``history`` holds the SNES residual norms of the last solve, one

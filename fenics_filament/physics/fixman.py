@@ -22,19 +22,19 @@ order, docs/dynamics.md): tridiagonal in the elements of each filament, with
     Z_{ee} = q_i(e, e) + q_j(e, e), \quad Z_{e,e+1} = -q_j(e, e+1), \quad
     q_n(e, f) = \mathbf t_e\cdot M_n\,\mathbf t_f,
 
-:math:`\mathbf t_e = (\cos\varphi_e, \sin\varphi_e)` the tangent of element e
+`\mathbf t_e = (\cos\varphi_e, \sin\varphi_e)` the tangent of element e
 (φ_e the mean of its nodal rotations: on the shear-rigid manifold the element
 direction), i, j its nodes, and the nodal mobility of the free translations of
-node n, :math:`M_n = (\mathbf t\mathbf t^T/\zeta_\parallel + (I - \mathbf t\mathbf
+node n, `M_n = (\mathbf t\mathbf t^T/\zeta_\parallel + (I - \mathbf t\mathbf
 t^T)/\zeta_\perp)/w_n` (t = t1(θ_n), w_n the node's trapezoidal weight), its
-restriction :math:`\mathbf e\mathbf e^T/(\mathbf e\cdot C_n\mathbf e)` at a roller
+restriction `\mathbf e\mathbf e^T/(\mathbf e\cdot C_n\mathbf e)` at a roller
 and 0 at a pinned node. The constant factor 1/h² of every entry is left out
 (it does not change the gradient).
 
 Everything is a function of the nodal rotations only, so U_F acts as a nodal
-moment :math:`m_k = -\partial U_F/\partial\theta_k`:
-:math:`\partial_k \ln\det Z = \operatorname{tr}(Z^{-1}\partial_k Z)`, with the
-diagonal and first off-diagonal of :math:`Z^{-1}` from the LDLᵀ factors
+moment `m_k = -\partial U_F/\partial\theta_k`:
+`\partial_k \ln\det Z = \operatorname{tr}(Z^{-1}\partial_k Z)`, with the
+diagonal and first off-diagonal of `Z^{-1}` from the LDLᵀ factors
 (LAPACK ``dpttrf``) by Takahashi's recursion, solved as one bidiagonal system:
 O(elements), no Python loop.
 
@@ -169,5 +169,5 @@ def log_det_and_gradient(chain: FixmanChain, theta: np.ndarray) -> tuple[float, 
 
 
 def fixman_moments(chain: FixmanChain, theta: np.ndarray, kT: float) -> np.ndarray:
-    r"""Nodal moments :math:`m_k = -\partial U_F/\partial\theta_k` of Eq. (D18), pN µm."""
+    r"""Nodal moments `m_k = -\partial U_F/\partial\theta_k` of Eq. (D18), pN µm."""
     return -0.5 * kT * log_det_and_gradient(chain, theta)[1]

@@ -3,22 +3,22 @@ r"""Reproducible Wiener increments and their Brownian-bridge refinement.
 Every random number of a Brownian run is a pure function of
 ``(seed, system, step)`` (and, inside a refined step, of the position of
 the substep in the bisection tree): the streams are
-:class:`numpy.random.SeedSequence` objects with ``entropy = seed`` and a
+`numpy.random.SeedSequence` objects with ``entropy = seed`` and a
 ``spawn_key`` naming the draw, fed to the counter-based Philox generator.
 Hence a result depends neither on how systems are spread over MPI ranks
 nor on where a run was interrupted and resumed (docs/dynamics.md, "Random
 streams").
 
 The increments are those of a standard Wiener process per degree of
-freedom, :math:`\Delta W \sim N(0, h)` over a (sub)step of length
-:math:`h`. The thermal loads are built from them in
-:mod:`fenics_filament.physics.overdamped` (Eq. (D5) of docs/dynamics.md).
+freedom, `\Delta W \sim N(0, h)` over a (sub)step of length
+`h`. The thermal loads are built from them in
+`fenics_filament.physics.overdamped` (Eq. (D5) of docs/dynamics.md).
 
-Brownian bridge (Eq. (D8)). Given the increment :math:`\Delta W` over
-:math:`[t, t+h]`, the increment over the first half, conditioned on the
-sum, is :math:`\Delta W_1 = \Delta W/2 + \sqrt{h/4}\,z` with an
-independent standard normal :math:`z`, and :math:`\Delta W_2 = \Delta W -
-\Delta W_1`. Both halves are then exactly :math:`N(0, h/2)`, independent,
+Brownian bridge (Eq. (D8)). Given the increment `\Delta W` over
+`[t, t+h]`, the increment over the first half, conditioned on the
+sum, is `\Delta W_1 = \Delta W/2 + \sqrt{h/4}\,z` with an
+independent standard normal `z`, and `\Delta W_2 = \Delta W -
+\Delta W_1`. Both halves are then exactly `N(0, h/2)`, independent,
 and sum to the original increment: a refined step samples the *same*
 Brownian path, never new noise.
 """
@@ -35,7 +35,7 @@ def _generator(seed: int, key: tuple[int, ...]) -> np.random.Generator:
 
 
 def wiener_increment(seed: int, system: int, step: int, size: int, h: float) -> np.ndarray:
-    r"""Increment :math:`\Delta W \sim N(0, h I)` of ``size`` Wiener processes over ``step``."""
+    r"""Increment `\Delta W \sim N(0, h I)` of ``size`` Wiener processes over ``step``."""
     z = _generator(seed, (_STEP, system, step)).standard_normal(size)
     return np.sqrt(h) * z
 
@@ -60,8 +60,8 @@ class ThermalNoise:
     """The one owner of a trajectory's random numbers: its whole key and its step.
 
     ``seed`` (``ensemble.seed``), ``system`` (the system index), ``dt`` (the
-    time step) and ``size`` (dofs of the system). :meth:`increment` draws
-    the Wiener increment of a step, :meth:`split` the Brownian-bridge halves
+    time step) and ``size`` (dofs of the system). `increment` draws
+    the Wiener increment of a step, `split` the Brownian-bridge halves
     of a (sub)step; nothing else in a run draws thermal noise.
     """
 

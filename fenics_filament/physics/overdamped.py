@@ -1,19 +1,19 @@
 r"""Time stepping of the overdamped Brownian Reissner beam.
 
-One :class:`OverdampedStepper` per filament system. Its Newton problem (the
+One `OverdampedStepper` per filament system. Its Newton problem (the
 residual of docs/dynamics.md Eq. (D1), the tangent and the SNES hooks) comes
-from the problem builder, :func:`fenics_filament.fe.problem.overdamped_problem`,
-with every parameter a :class:`dolfinx.fem.Constant` (Δt, the drag
-coefficients) or a :class:`dolfinx.fem.Function` (the start-of-step state
+from the problem builder, `fenics_filament.fe.problem.overdamped_problem`,
+with every parameter a `dolfinx.fem.Constant` (Δt, the drag
+coefficients) or a `dolfinx.fem.Function` (the start-of-step state
 ``w_n``, the nodal thermal load), so that one compiled form and one
 PETSc SNES serve every step, substep and system of the same shape. The
-stepper owns its thermal noise (:class:`~fenics_filament.physics.noise.ThermalNoise`:
+stepper owns its thermal noise (`ThermalNoise`:
 seed, system index, Δt) and draws each step's increment itself.
 
 A step whose Newton solve fails is retried on two half steps whose thermal
 impulses refine the same Wiener increment by a Brownian bridge
-(:func:`fenics_filament.physics.noise.bridge_split`, Eq. (D8)), recursively up to
-``max_depth`` levels; then :class:`StepFailure` names the system, step and
+(`fenics_filament.physics.noise.bridge_split`, Eq. (D8)), recursively up to
+``max_depth`` levels; then `StepFailure` names the system, step and
 residual.
 """
 
@@ -81,7 +81,7 @@ class NoiseCovarianceRefused(StepFailure):
 
 @dataclass
 class StepStatistics:
-    """Newton statistics of a trajectory (JSON-ready through :meth:`to_dict`)."""
+    """Newton statistics of a trajectory (JSON-ready through `to_dict`)."""
 
     steps: int = 0  # completed time steps
     newton_iterations: int = 0  # over all converged (sub)step solves
@@ -126,10 +126,10 @@ class OverdampedStepper:
     params: Newton settings.
     coupling: optional potential coupling.
     seed, system_index: the key of the thermal noise (``ensemble.seed`` and
-        the system); :meth:`set_system` changes the system.
+        the system); `set_system` changes the system.
     max_depth: how many times a failed step may be bisected.
     noise_sign: −1 negates every thermal random number (``ensemble.noise_sign``).
-    fixman: add the Fixman moments of :mod:`fenics_filament.physics.fixman` (Eq. D18),
+    fixman: add the Fixman moments of `fenics_filament.physics.fixman` (Eq. D18),
         evaluated at the start of each step, to the thermal loads (T > 0; a
         measurement of docs/dynamics.md, "The frozen constraints", not a default).
     scheme: ``"implicit_euler_gibbs"`` (Eq. (D14)), ``"midpoint"`` (the split midpoint,
@@ -209,7 +209,7 @@ class OverdampedStepper:
     def _use_compiled(self, params: Solver) -> None:
         """Solve with the compiled backend if it applies and passes its self-check.
 
-        Otherwise :attr:`backend_note` says why in one line (also a warning) and
+        Otherwise `backend_note` says why in one line (also a warning) and
         SNES solves.
         """
         compiled, why = compiled_newton(self.system, self._forms, params, self.coupling)
@@ -224,27 +224,27 @@ class OverdampedStepper:
         self.compiled, self.backend = compiled, "compiled"
 
     def set_reference_tension(self) -> None:
-        r""":math:`K_{soft}` of the soft-stiffness loads about the current state, Eq. (D19).
+        r"""`K_{soft}` of the soft-stiffness loads about the current state, Eq. (D19).
 
-        Bending, the string stiffness of the axial force :math:`N_e` of every element
-        and, in a potential, the transverse curvature :math:`k_{\perp,i} = \mathbf t_2
-        \cdot\nabla\nabla V\,\mathbf t_2` at the nodes. :math:`N_e` is the
+        Bending, the string stiffness of the axial force `N_e` of every element
+        and, in a potential, the transverse curvature `k_{\perp,i} = \mathbf t_2
+        \cdot\nabla\nabla V\,\mathbf t_2` at the nodes. `N_e` is the
         quasi-static axial force of the current shape
-        (:class:`fenics_filament.fe.linearisation.QuasiStaticBalance`) where the
+        (`fenics_filament.fe.linearisation.QuasiStaticBalance`) where the
         supports make the balance determinate (a free right end; pinned–roller),
-        else :math:`EA\,\Gamma_1` of the current state — never the axial force of a
+        else `EA\,\Gamma_1` of the current state — never the axial force of a
         time step's solution. A run calls this at its start (the static equilibrium
-        of the end loads: :math:`N_e = \tau` pinned–roller); in a potential
-        :meth:`set_stiffness_noise` calls it again at the start of every (sub)step,
+        of the end loads: `N_e = \tau` pinned–roller); in a potential
+        `set_stiffness_noise` calls it again at the start of every (sub)step,
         since the potential's forces move with the shape.
 
-        Without a potential and with every :math:`N_e \ge 0` the loads are drawn per
-        element (Eq. (D14)); otherwise (:attr:`banded_noise`) the step's whole
+        Without a potential and with every `N_e \ge 0` the loads are drawn per
+        element (Eq. (D14)); otherwise (`banded_noise`) the step's whole
         thermal impulse is drawn from a banded Cholesky factor of
-        :math:`2k_BT\,h\,(C + \tfrac12 h K_{soft})`, in which a compressed element's
-        :math:`K_{soft}` also carries the shear stiffness ``COMPRESSION_SHEAR`` ×
-        :math:`|N_e|`. :attr:`compressed_elements` counts the elements with
-        :math:`N_e < 0`.
+        `2k_BT\,h\,(C + \tfrac12 h K_{soft})`, in which a compressed element's
+        `K_{soft}` also carries the shear stiffness ``COMPRESSION_SHEAR`` ×
+        `|N_e|`. `compressed_elements` counts the elements with
+        `N_e < 0`.
         """
         if self._balance is None:
             self._set_up_noise()
@@ -298,7 +298,7 @@ class OverdampedStepper:
             self._curvature_nodes = system.nodes_of(P1)
 
     def _set_up_soft_form(self) -> None:
-        """K_soft's compiled form for :attr:`banded_noise` and, if banded, its band slots."""
+        """K_soft's compiled form for `banded_noise` and, if banded, its band slots."""
         system = self.system
         self._soft_banded = self.banded_noise
         v, eta = system.test_functions()
@@ -361,9 +361,9 @@ class OverdampedStepper:
             self._drag_slots.append((both, slot))
 
     def noise_stiffness(self, sparse: bool = False):
-        r""":math:`K_{soft}` on the free dofs: the soft-stiffness loads have covariance
-        :math:`k_BT\,K_{soft}` (Eq. (D19); for tests and the linear analysis), about
-        the state of the last :meth:`set_reference_tension`."""
+        r"""`K_{soft}` on the free dofs: the soft-stiffness loads have covariance
+        `k_BT\,K_{soft}` (Eq. (D19); for tests and the linear analysis), about
+        the state of the last `set_reference_tension`."""
         self.w_n.x.array[:] = self.system.w.x.array
         free = free_dofs(self.system)
         M = fem.assemble_matrix(self._soft_form)  # a new matrix: the caller may keep it
@@ -374,14 +374,14 @@ class OverdampedStepper:
     def set_stiffness_noise(self, step: int, path: tuple[int, ...]) -> None:
         """Draw the soft-stiffness loads of (sub)step ``path`` of ``step`` (Eqs. (D14), (D19)).
 
-        Per element; or, with :attr:`banded_noise`, the whole thermal impulse of the
+        Per element; or, with `banded_noise`, the whole thermal impulse of the
         (sub)step, FDT part included, of covariance ``2 kT h (C + h K_soft / 2)``: the
         impulse that the per-element loads with the start state's tension and the
-        FDT loads of :meth:`set_thermal_load` would give, recoloured by banded
-        Cholesky factors (:meth:`_banded_impulse`), so that it is drawn from the same
+        FDT loads of `set_thermal_load` would give, recoloured by banded
+        Cholesky factors (`_banded_impulse`), so that it is drawn from the same
         random numbers (common random numbers with a run without the potential; the
         Brownian bridge of a refined step). It replaces the nodal thermal load of
-        :meth:`set_thermal_load`: call it after that, at the start of the step.
+        `set_thermal_load`: call it after that, at the start of the step.
         """
         if self.stiffness_noise is None:
             return
@@ -411,14 +411,14 @@ class OverdampedStepper:
         self.thermal.x.scatter_forward()
 
     def _banded_impulse(self, z: np.ndarray, step: int, h: float) -> np.ndarray:
-        r"""The (sub)step's impulse of covariance :math:`2k_BT\,h\,A`,
-        :math:`A = C + \tfrac12 hK_{soft}`, on the free dofs (band order), Eq. (D19).
+        r"""The (sub)step's impulse of covariance `2k_BT\,h\,A`,
+        `A = C + \tfrac12 hK_{soft}`, on the free dofs (band order), Eq. (D19).
 
-        From the impulse :math:`b_0 = h(W f_{th} + F(z))` of the FDT loads (the nodal
+        From the impulse `b_0 = h(W f_{th} + F(z))` of the FDT loads (the nodal
         thermal load, ``W`` the node weights) and of the per-element loads of the
         normals ``z`` with the start state's tension, of covariance
-        :math:`2k_BT\,h\,A_0 = 2k_BT\,h\,L_0L_0^T`: :math:`L\,L_0^{-1} b_0`, with
-        :math:`A = LL^T`. :class:`NoiseCovarianceRefused` where :math:`A` is not
+        `2k_BT\,h\,A_0 = 2k_BT\,h\,L_0L_0^T`: `L\,L_0^{-1} b_0`, with
+        `A = LL^T`. `NoiseCovarianceRefused` where `A` is not
         positive definite.
         """
         try:
@@ -444,7 +444,7 @@ class OverdampedStepper:
         """``C + h K_soft / 2`` on the free dofs in lower banded storage (band order).
 
         ``start``: K_soft of the per-element loads with the start state's tension
-        (bending and string stiffness only), whose impulse :meth:`_banded_impulse`
+        (bending and string stiffness only), whose impulse `_banded_impulse`
         recolours.
         """
         self.w_n.x.array[:] = self.system.w.x.array
@@ -510,10 +510,10 @@ class OverdampedStepper:
     def set_thermal_load(self, dW: np.ndarray, h: float) -> None:
         r"""Nodal thermal load for the Wiener increment ``dW`` over a (sub)step ``h``, Eq. (D5).
 
-        :math:`\mathbf f_i = C_i^{1/2}\,\Delta W_i\,\sqrt{2k_BT/w_i}\,/\,h`, with the
-        nodal drag :math:`C_i` of Eq. (D2) at the start-of-step rotation
-        :math:`\theta_{n,i}`, so that the nodal impulse :math:`h\,w_i\,\mathbf f_i`
-        has covariance :math:`2k_BT\,h\,w_i C_i` (Eq. (D6)).
+        `\mathbf f_i = C_i^{1/2}\,\Delta W_i\,\sqrt{2k_BT/w_i}\,/\,h`, with the
+        nodal drag `C_i` of Eq. (D2) at the start-of-step rotation
+        `\theta_{n,i}`, so that the nodal impulse `h\,w_i\,\mathbf f_i`
+        has covariance `2k_BT\,h\,w_i C_i` (Eq. (D6)).
         """
         if self.thermal is None:
             return
@@ -558,7 +558,7 @@ class OverdampedStepper:
 
         The compiled backend's if it is in use; a failed compiled solve is solved
         again by SNES from the same start (``statistics.compiled_fallbacks``), so
-        what fails is SNES's solve, and the refinement of :meth:`_advance` follows.
+        what fails is SNES's solve, and the refinement of `_advance` follows.
         """
         limit = self.problem.rotation_limit
         before = limit.count
@@ -580,7 +580,7 @@ class OverdampedStepper:
     def step(self, step: int) -> None:
         """Advance ``system.w`` by time step ``step``, with that step's own Wiener increment.
 
-        A :class:`StepFailure` leaves ``system.w`` at the start of the step.
+        A `StepFailure` leaves ``system.w`` at the start of the step.
         """
         dW = self.noise.increment(step) if self.noise is not None else np.zeros(self.size)
         stats = self.statistics
@@ -679,13 +679,13 @@ class OverdampedStepper:
     def linearisation_split(self, sparse: bool = False):
         r"""(K_end, K_mid, C, free): the stiffness taken at the end of the step and at its midpoint.
 
-        The linearised step is :math:`(C + \Delta t K_{end} + \tfrac12\Delta t K_{mid})\,
+        The linearised step is `(C + \Delta t K_{end} + \tfrac12\Delta t K_{mid})\,
         y_{n+1} = (C - \tfrac12\Delta t K_{mid})\,y_n + \xi` (Eq. (D12));
-        implicit Euler has :math:`K_{mid} = 0`. From the residual's
-        derivatives at :math:`w = w_n`: :math:`K_{mid} = 2\,\partial F/\partial w_n`,
-        :math:`K_{end} = \partial F/\partial w - \tfrac12 K_{mid}`. With a potential
-        coupling its Hessian joins :math:`K_{end}` (:math:`K_{mid}` for the midpoint,
-        which takes the field at :math:`w_{n+1/2}`).
+        implicit Euler has `K_{mid} = 0`. From the residual's
+        derivatives at `w = w_n`: `K_{mid} = 2\,\partial F/\partial w_n`,
+        `K_{end} = \partial F/\partial w - \tfrac12 K_{mid}`. With a potential
+        coupling its Hessian joins `K_{end}` (`K_{mid}` for the midpoint,
+        which takes the field at `w_{n+1/2}`).
         """
         w = self.system.w
         self.w_n.x.array[:] = w.x.array

@@ -75,13 +75,13 @@ def ramp(problem, factors, system: FilamentSystem, params: Solver, result: Stati
 class StaticSolver:
     """Static equilibrium of ``system``, compiled once, solvable many times.
 
-    ``coupling``: a potential (:class:`~fenics_filament.fe.coupling.PotentialCoupling`)
+    ``coupling``: a potential (`PotentialCoupling`)
     whose ``scale`` is ramped with the body loads in stage 2;
     ``potential_hessian``: use the potential's Hessian in the tangent (the
     consistent linearisation; False only to measure what it buys);
     ``monitor(snes, iteration, norm)``: a SNES monitor on the stage-2 problem.
 
-    Every :meth:`solve` starts from the same state: the equilibrium under the
+    Every `solve` starts from the same state: the equilibrium under the
     end loads alone (stage 1, computed once from the state ``system.w`` holds
     at the first solve), or that initial state itself when there is no
     stage 1. So repeated solves (one per potential realisation, say) do not
@@ -145,7 +145,7 @@ def solve_static(
 ) -> StaticResult:
     """Solve for equilibrium once, starting from the current ``system.w`` (the initial guess).
 
-    See :class:`StaticSolver`; the statistics include both stages.
+    See `StaticSolver`; the statistics include both stages.
     """
     solver = StaticSolver(system, params, coupling, name=name)
     solver.prestate()

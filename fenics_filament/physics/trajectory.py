@@ -1,11 +1,11 @@
 r"""One Brownian trajectory of one system: the time loop and what it records.
 
-A :class:`Trajectory` advances an :class:`~fenics_filament.physics.overdamped.OverdampedStepper`
+A `Trajectory` advances an `OverdampedStepper`
 from a start state through ``steps`` time steps and records ΔL of every
 filament after every step. It knows nothing of files or MPI: the ensemble
-runner (:mod:`fenics_filament.ensemble.runner`) asks it to :meth:`advance` in
-pieces, takes a :meth:`snapshot` between them (a checkpoint) and can
-:meth:`restore` one, so that an interrupted trajectory continues bit for bit.
+runner (`fenics_filament.ensemble.runner`) asks it to `advance` in
+pieces, takes a `snapshot` between them (a checkpoint) and can
+`restore` one, so that an interrupted trajectory continues bit for bit.
 
 Start state: the static equilibrium of the end loads (the tensioned straight
 filament under a pure end tension), solved once per rank and shared by all
@@ -70,7 +70,7 @@ class Trajectory:
         ``on_step(step_done)`` is called after every step. On a step that no
         substep refinement can solve the stepper leaves the state at the start
         of that step (so a snapshot then is a valid checkpoint) and
-        :class:`~fenics_filament.physics.overdamped.StepFailure` is raised.
+        `StepFailure` is raised.
         """
         system = self.stepper.system
         while self._step < min(until, self.steps):

@@ -23,7 +23,7 @@ Evaluation methods (compared in docs/benchmarks.md):
 * ``hermite_table``: bicubic Hermite patches of V, V_x, V_y from exact nodal
   derivatives, 16 monomial coefficients per cell and field precomputed once, one
   compiled loop per call; Hessian = exact Jacobian of the returned gradient
-  (:mod:`fenics_filament.potentials.patches`, docs/field_evaluation.md).
+  (`fenics_filament.potentials.patches`, docs/field_evaluation.md).
 """
 
 from __future__ import annotations
@@ -84,7 +84,7 @@ class RandomField:
 
     ``amplitudes``: real (Mx, My) array A_mn for the sine box, complex (2Mx+1, My+1)
     array c_mn for the periodic box (see module docstring). Build it with
-    :func:`fenics_filament.potentials.sample_field`.
+    `fenics_filament.potentials.sample_field`.
     """
 
     params: PotentialParameters
@@ -166,7 +166,7 @@ class RandomField:
 
     @functools.cached_property
     def _transposed(self) -> RandomField:
-        """The same field with x and y exchanged (sine box), for :meth:`_direct`."""
+        """The same field with x and y exchanged (sine box), for `_direct`."""
         p = self.params
         swapped = dataclasses.replace(
             p, box=p.box[::-1], modes=p.modes[::-1], origin=p.origin[::-1], grid=None

@@ -1,7 +1,7 @@
 """Parameters of a quenched random potential: the scene's ``[potential]`` table.
 
 Validated on construction; every bad value raises
-:class:`fenics_filament.errors.SceneError` naming ``potential.<field>``.
+`fenics_filament.errors.SceneError` naming ``potential.<field>``.
 Conventions (sine box vs periodic box, the mode cut-off) are derived in
 ``docs/potentials.md``.
 """
@@ -24,12 +24,12 @@ KINDS = ("energy_controlled", "force_controlled", "exponential")
 #: (Eq. Distrib-for-pot-Fourier); ``periodic``: stationary field on the torus.
 BOUNDARIES = ("sine", "periodic")
 
-#: Evaluation methods of :class:`RandomField` (measured in docs/benchmarks.md).
+#: Evaluation methods of `RandomField` (measured in docs/benchmarks.md).
 #: ``hermite_table``: docs/field_evaluation.md. ``auto``: ``direct`` in static and
 #: athermal solves (tens of evaluations per realisation: a table would cost more
 #: than it saves); a Brownian run resolves it per scene to ``hermite_table`` when
 #: the table of realisation 0 meets the 1e-6 relative ∇V target within the memory
-#: cap, else ``direct`` (:func:`brownian_evaluation`).
+#: cap, else ``direct`` (`brownian_evaluation`).
 EVALUATIONS = ("auto", "direct", "spectral_hermite", "grid_fd_bilinear", "hermite_table")
 #: Upper bound on the number of amplitudes Mx·My (memory and cost per evaluation).
 MAX_MODES = 2**20
@@ -93,13 +93,13 @@ class PotentialParameters:
     ``origin``
         [x0, y0], the lower-left corner of the box in scene coordinates.
     ``evaluation``
-        Default method of :meth:`RandomField.evaluate`, one of :data:`EVALUATIONS`
+        Default method of `RandomField.evaluate`, one of `EVALUATIONS`
         (``auto``: see there).
     ``grid``
         [Nx, Ny] grid intervals per box side for the gridded methods; ``None``
-        chooses :data:`DEFAULT_POINTS_PER_WAVELENGTH` points per shortest wavelength
+        chooses `DEFAULT_POINTS_PER_WAVELENGTH` points per shortest wavelength
         (``hermite_table``: the coarsest grid meeting a 1e-6 relative ∇V error,
-        :func:`fenics_filament.potentials.patches.table_grid`).
+        `fenics_filament.potentials.patches.table_grid`).
     """
 
     kind: str

@@ -1,4 +1,4 @@
-"""Bicubic Hermite patch tables of a :class:`RandomField`: the ``hermite_table`` method.
+"""Bicubic Hermite patch tables of a `RandomField`: the ``hermite_table`` method.
 
 Built once per realisation (docs/field_evaluation.md):
 
@@ -21,16 +21,16 @@ is reflected, and V = σxσy V', ∇V = (σy V'_x, σx V'_y),
 memory of the full period; the interpolant stays C¹ across the reflection lines
 because the nodal data there are exact). Periodic box: one period.
 
-Kernel: the per-point loop is a small C function (:data:`KERNEL_SOURCE`), compiled
+Kernel: the per-point loop is a small C function (`KERNEL_SOURCE`), compiled
 once with the system C compiler (which DOLFINx's JIT needs anyway) into
 ``$FENICS_FILAMENT_CACHE`` (default ``~/.cache/fenics-filament``) and called
 through ctypes. numpy calls on (N, 12)-sized operands cost ≈ 3–10 µs each here,
-so the same arithmetic in numpy (:meth:`HermiteTable.evaluate_numpy`, the fallback
+so the same arithmetic in numpy (`HermiteTable.evaluate_numpy`, the fallback
 if compiling fails or ``FENICS_FILAMENT_NO_KERNEL=1``) takes ≈ 0.2 ms at 401 points.
 
 Grid: ``params.grid`` if given, else the coarsest grid whose a-priori estimate
-(:func:`gradient_error_estimate`) of the relative ∇V error is below
-:data:`TARGET_GRADIENT_ERROR`.
+(`gradient_error_estimate`) of the relative ∇V error is below
+`TARGET_GRADIENT_ERROR`.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ TARGET_GRADIENT_ERROR = 1e-6
 #: gets the finest grid below it, and a warning with its estimated error.
 MAX_TABLE_BYTES = 2**27
 
-#: Safety factor of :func:`gradient_error_estimate`: the measured max |error| /
+#: Safety factor of `gradient_error_estimate`: the measured max |error| /
 #: max |∇V| is 0.74–1.05 times the bare rms-ratio estimate (exponential and force
 #: controlled, sine and periodic, docs/field_evaluation.md).
 ESTIMATE_CALIBRATION = 1.5
@@ -73,7 +73,7 @@ def gradient_error_estimate(field, spacing: tuple[float, float]) -> float:
     (k h)⁴/384 of its amplitude per direction; with the modes' gradient
     amplitudes w_k = |A_k| |k| the estimate is the rms ratio
     sqrt(Σ (w_k e_k)²) / sqrt(Σ w_k²), e_k = ((k_x h_x)⁴ + (k_y h_y)⁴)/384,
-    times :data:`ESTIMATE_CALIBRATION`.
+    times `ESTIMATE_CALIBRATION`.
     """
     kx, ky = field._wavenumbers
     w = np.abs(field.amplitudes) * np.hypot(kx[:, None], ky[None, :])
@@ -91,8 +91,8 @@ def _spacing(field, cells) -> tuple[float, float]:
 
 def _cells(field, target: float) -> tuple[tuple[int, int], bool]:
     """The table's cells: ``params.grid``, or the coarsest grid of near-square cells
-    (refined in steps of ≈ 5 %) whose :func:`gradient_error_estimate` <= ``target``
-    within :data:`MAX_TABLE_BYTES`; and whether that cap stopped the refinement first."""
+    (refined in steps of ≈ 5 %) whose `gradient_error_estimate` <= ``target``
+    within `MAX_TABLE_BYTES`; and whether that cap stopped the refinement first."""
     p = field.params
     if p.grid is not None:
         return tuple(p.grid), False
@@ -110,7 +110,7 @@ def _cells(field, target: float) -> tuple[tuple[int, int], bool]:
 
 
 def table_grid(field, target: float = TARGET_GRADIENT_ERROR) -> tuple[int, int]:
-    """Cells (nx, ny) of the table (:func:`_cells`; a ``RuntimeWarning`` with its
+    """Cells (nx, ny) of the table (`_cells`; a ``RuntimeWarning`` with its
     estimated error if the memory cap stopped the automatic grid short of ``target``)."""
     cells, capped = _cells(field, target)
     if capped:
@@ -132,7 +132,7 @@ def table_bytes(field, target: float = TARGET_GRADIENT_ERROR) -> int:
 
 def table_meets_target(field, target: float = TARGET_GRADIENT_ERROR) -> bool:
     """Whether ``field``'s table (``params.grid`` or automatic, within
-    :data:`MAX_TABLE_BYTES`) has an estimated relative ∇V error <= ``target``."""
+    `MAX_TABLE_BYTES`) has an estimated relative ∇V error <= ``target``."""
     cells = _cells(field, target)[0]
     return gradient_error_estimate(field, _spacing(field, cells)) <= target
 
@@ -335,7 +335,7 @@ class HermiteTable:
 
     @classmethod
     def build(cls, field, cells: tuple[int, int] | None = None) -> HermiteTable:
-        """The table of ``field`` (``cells`` default: :func:`table_grid`)."""
+        """The table of ``field`` (``cells`` default: `table_grid`)."""
         import time
 
         start = time.perf_counter()
@@ -386,7 +386,7 @@ class HermiteTable:
         return out[:n], out[n : 3 * n].reshape(n, 2), out[3 * n :].reshape(n, 2, 2)
 
     def evaluate_numpy(self, points: np.ndarray):
-        """:meth:`evaluate` in numpy (the kernel's arithmetic, vectorised over points)."""
+        """`evaluate` in numpy (the kernel's arithmetic, vectorised over points)."""
         n = points.shape[0]
         cells = self._cells
         s = points - self._origin

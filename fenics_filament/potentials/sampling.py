@@ -1,7 +1,7 @@
 """Samplers for the three ensembles of section II: one realisation per (seed, r).
 
 The Fourier amplitudes are independent Gaussians with the variances of
-:mod:`fenics_filament.potentials.spectra` (derived in docs/potentials.md); the
+`fenics_filament.potentials.spectra` (derived in docs/potentials.md); the
 field on a grid follows from them by inverse FFT (``RandomField.on_grid`` and the
 gridded evaluation methods). Realisation ``r`` of seed ``s`` is drawn from
 ``numpy.random.default_rng(SeedSequence([s, r]))``, so an ensemble split over MPI

@@ -1,12 +1,12 @@
 """The exact equilibrium sampler of the FE filament's Gibbs law (numpy/scipy only).
 
-:mod:`~fenics_filament.sampling.chain`: the one-point-rule Reissner chain in
+`chain`: the one-point-rule Reissner chain in
 nodal rotations and element strains, its energy, gradient and harmonic
-reference; :mod:`~fenics_filament.sampling.pcnl`: the reference Gaussian and
+reference; `pcnl`: the reference Gaussian and
 the preconditioned Crank–Nicolson Langevin chain (Beskos, Roberts, Stuart &
 Voss 2008; Cotter, Roberts, Stuart & White, Stat. Sci. 28, 424, 2013);
-:mod:`~fenics_filament.sampling.tempering`: replica exchange in the potential
-amplitude; :mod:`~fenics_filament.sampling.diagnostics`: R̂ and τ_int.
+`tempering`: replica exchange in the potential
+amplitude; `diagnostics`: R̂ and τ_int.
 See docs/sampling.md.
 """
 

@@ -1,40 +1,40 @@
 r"""The FE filament as a chain in nodal rotations and element strains (numpy only).
 
-The FE model (:mod:`fenics_filament.forms.reissner`, :mod:`fenics_filament.fe.system`)
-has P1 unknowns :math:`(u_x, u_y, \theta)` at the nodes and integrates the
-strains with the one-point (midpoint) rule. On element :math:`j` of length
-:math:`h` the chord :math:`\mathbf d_j = \mathbf r_{j+1} - \mathbf r_j` and the
-midpoint rotation :math:`\varphi_j = (\theta_j + \theta_{j+1})/2` give the
+The FE model (`fenics_filament.forms.reissner`, `fenics_filament.fe.system`)
+has P1 unknowns `(u_x, u_y, \theta)` at the nodes and integrates the
+strains with the one-point (midpoint) rule. On element `j` of length
+`h` the chord `\mathbf d_j = \mathbf r_{j+1} - \mathbf r_j` and the
+midpoint rotation `\varphi_j = (\theta_j + \theta_{j+1})/2` give the
 element's strains exactly,
 
 .. math::
     \mathbf d_j = h\,\big[(1 + \Gamma_{1,j})\,\mathbf t_1(\varphi_j)
     + \Gamma_{2,j}\,\mathbf t_2(\varphi_j)\big], \qquad K_j = (\theta_{j+1} - \theta_j)/h,
 
-so the coordinates :math:`z = (\theta_0, \Gamma_{1,0}, \Gamma_{2,0}, \theta_1, \dots,
-\theta_N)` (interleaved, element :math:`j` owns ``z[3j:3j+4]``) map to the FE
-unknowns with a constant Jacobian (:math:`h^2` per element, a rotation times
+so the coordinates `z = (\theta_0, \Gamma_{1,0}, \Gamma_{2,0}, \theta_1, \dots,
+\theta_N)` (interleaved, element `j` owns ``z[3j:3j+4]``) map to the FE
+unknowns with a constant Jacobian (`h^2` per element, a rotation times
 a scaling, then a triangular sum): the FE Gibbs law
-:math:`e^{-U/k_BT}\,du\,d\theta` is :math:`e^{-U/k_BT}\,d\theta\,d\Gamma`, flat in
+`e^{-U/k_BT}\,du\,d\theta` is `e^{-U/k_BT}\,d\theta\,d\Gamma`, flat in
 the angles (docs/sampling.md). ``U`` is the FE energy:
 
-- elastic (one-point rule, exact for P1): :math:`\sum_j h\,[\tfrac12 EA\,\Gamma_{1,j}^2
+- elastic (one-point rule, exact for P1): `\sum_j h\,[\tfrac12 EA\,\Gamma_{1,j}^2
   + \tfrac12 GA_s\,\Gamma_{2,j}^2 + \tfrac12 EI\,K_j^2]`;
-- end loads: :math:`-\mathbf F\cdot\mathbf u(L_0) - M_R\,\theta_N - M_L\,\theta_0`;
-- the dead line load, and the potential :math:`\int V(\mathbf r)\,ds`
+- end loads: `-\mathbf F\cdot\mathbf u(L_0) - M_R\,\theta_N - M_L\,\theta_0`;
+- the dead line load, and the potential `\int V(\mathbf r)\,ds`
   (Eq. eq:sim_virtual_work_pot), both by the trapezoidal rule on each element
   at the nodes, as ``fe.system.FilamentSystem.dx_nodal`` integrates them.
 
-**Supports** (:data:`SUPPORTED_PAIRS`). Pinned–roller: the roller's
-:math:`u_y(L_0) = 0` is met in closed form by a uniform rotation :math:`c` of all
-angles (the chain turns rigidly about the pin), :math:`c = -\operatorname{atan2}(Y, X)`
-of the unconstrained end point :math:`(X, Y)` relative to the pin; the law on a
+**Supports** (`SUPPORTED_PAIRS`). Pinned–roller: the roller's
+`u_y(L_0) = 0` is met in closed form by a uniform rotation `c` of all
+angles (the chain turns rigidly about the pin), `c = -\operatorname{atan2}(Y, X)`
+of the unconstrained end point `(X, Y)` relative to the pin; the law on a
 transverse hyperplane of the angles carries the coarea factor
-:math:`1/|\partial Y/\partial c| = 1/R`, :math:`R = \sqrt{X^2 + Y^2}`. The branch
-with the roller left of the pin (:math:`X < 0`) is left out: its weight is below
-:math:`e^{-2\tau R/k_BT}`, and :func:`check_supports` asks
-:math:`\tau L_0/k_BT \ge` :data:`MIN_BRANCH_EXPONENT`. Pinned–free and
-clamped–free need no constraint (clamped: :math:`\theta_0 = 0` is dropped from the
+`1/|\partial Y/\partial c| = 1/R`, `R = \sqrt{X^2 + Y^2}`. The branch
+with the roller left of the pin (`X < 0`) is left out: its weight is below
+`e^{-2\tau R/k_BT}`, and `check_supports` asks
+`\tau L_0/k_BT \ge` `MIN_BRANCH_EXPONENT`. Pinned–free and
+clamped–free need no constraint (clamped: `\theta_0 = 0` is dropped from the
 coordinates). Every other pair is refused by name: its end constraints are not
 met by one closed-form rigid motion.
 """
@@ -64,7 +64,7 @@ MIN_BRANCH_EXPONENT = 20.0
 def check_supports(supports, tension: float | None, length: float, kT: float) -> str:
     """How the sampler meets the right end of ``supports`` ("rotation" or "none").
 
-    Raises :class:`SceneError` naming ``supports`` for a pair with no closed form,
+    Raises `SceneError` naming ``supports`` for a pair with no closed form,
     and ``supports.right.force`` for a pinned–roller whose tension leaves the
     roller's second branch (the end left of the pin) a weight that is not negligible.
     """
@@ -104,11 +104,11 @@ class Evaluation:
 
 
 class ReissnerChain:
-    r"""One filament of the FE model as a chain in :math:`(\theta, \Gamma_1, \Gamma_2)`.
+    r"""One filament of the FE model as a chain in `(\theta, \Gamma_1, \Gamma_2)`.
 
     ``filament``, ``supports``: the scene's; ``index``: which filament of the
     system (its reference line y, ``filament.line_y(index)``); ``kT`` in pN·µm;
-    ``field``: a :class:`~fenics_filament.potentials.RandomField` or None,
+    ``field``: a `RandomField` or None,
     evaluated with ``evaluation`` (a method of ``potentials.EVALUATIONS``; None: the
     field's own). The sampled coordinates ``x`` are ``z[self.active]``.
     """
@@ -168,7 +168,7 @@ class ReissnerChain:
     def from_fe_state(self, nodal: np.ndarray) -> np.ndarray:
         """The sampled coordinates x of nodal FE unknowns (u_x, u_y, θ) (arclength order).
 
-        The inverse of :meth:`fe_state` followed by the slice of :meth:`constrain`: with
+        The inverse of `fe_state` followed by the slice of `constrain`: with
         the roller, the angles are shifted onto the sampler's hyperplane (the state
         must meet u_y(L0) = 0; its rotation back is then the identity).
         """
@@ -219,11 +219,11 @@ class ReissnerChain:
         return self._mechanical(z, r), potential
 
     def _pull_back(self, d, c, s, forces):
-        r"""Gradient in z of :math:`\sum_i \mathbf f_i\cdot\mathbf r_i` for fixed nodal ``forces``.
+        r"""Gradient in z of `\sum_i \mathbf f_i\cdot\mathbf r_i` for fixed nodal ``forces``.
 
         ``forces``: (k, N + 1, 2), k force sets at once; returns (k, size). The
         chord d_j moves every node i > j: its force is the reverse cumulative sum
-        :math:`\mathbf G_j = \sum_{i>j}\mathbf f_i` (O(N)).
+        `\mathbf G_j = \sum_{i>j}\mathbf f_i` (O(N)).
         """
         G = np.cumsum(forces[:, :0:-1], axis=1)[:, ::-1]  # (k, N, 2): G_j = Σ_{i>j} f_i
         out = np.zeros((forces.shape[0], self.size))
@@ -281,12 +281,12 @@ class ReissnerChain:
         return z, math.hypot(X, Y)
 
     def evaluate(self, x: np.ndarray) -> Evaluation:
-        r"""The target at sampled coordinates x: :math:`-\ln\pi = U/k_BT + \ln R` in two parts.
+        r"""The target at sampled coordinates x: `-\ln\pi = U/k_BT + \ln R` in two parts.
 
-        Roller: with :math:`T(x) = x + c(x)\,e` and, at the turned state (Y = 0,
-        X = R), :math:`\nabla c = -\nabla Y/R`, the gradient of :math:`F(T(x))` is
-        :math:`\nabla F - (e\cdot\nabla F)\,\nabla Y/R`, and
-        :math:`\nabla\ln R = \nabla X/R` (R is invariant under the turn).
+        Roller: with `T(x) = x + c(x)\,e` and, at the turned state (Y = 0,
+        X = R), `\nabla c = -\nabla Y/R`, the gradient of `F(T(x))` is
+        `\nabla F - (e\cdot\nabla F)\,\nabla Y/R`, and
+        `\nabla\ln R = \nabla X/R` (R is invariant under the turn).
         """
         z, R = self.constrain(x)
         mech, pot, g_mech, g_pot, gX, gY = self.energy_gradient(z)
@@ -303,10 +303,10 @@ class ReissnerChain:
     # ---------------------------------------------------------------- the reference
 
     def _slice_normal(self) -> np.ndarray:
-        r"""y with :math:`y\cdot z = Y` of the chain linearised about the straight state.
+        r"""y with `y\cdot z = Y` of the chain linearised about the straight state.
 
-        The sampler's hyperplane :math:`y\cdot x = 0` (roller): transverse to the
-        uniform rotation, since :math:`y\cdot e = L_0`.
+        The sampler's hyperplane `y\cdot x = 0` (roller): transverse to the
+        uniform rotation, since `y\cdot e = L_0`.
         """
         y = np.zeros(self.size)
         y[0:-1:3] += 0.5 * self.h
@@ -319,9 +319,9 @@ class ReissnerChain:
 
         ``P`` (sparse, 1/k_BT units) the Hessian of U_mech at z = 0 over k_BT:
         bending, the strains' stiffness and the dead loads' geometric stiffness
-        (per element :math:`\partial^2(\mathbf G\cdot\mathbf d)` with
-        :math:`\mathbf G_j = -\mathbf F - \sum_{i>j} w_i\mathbf q`: tension
-        stiffens :math:`\varphi^2` and couples :math:`\varphi\Gamma_2`);
+        (per element `\partial^2(\mathbf G\cdot\mathbf d)` with
+        `\mathbf G_j = -\mathbf F - \sum_{i>j} w_i\mathbf q`: tension
+        stiffens `\varphi^2` and couples `\varphi\Gamma_2`);
         ``b`` = −∇U_mech(0)/k_BT, so that the Gaussian's mean solves P m = b;
         ``y`` the roller's hyperplane normal (None without the roller).
         The potential is left out (its part of the target is exact in Φ).

@@ -3,10 +3,10 @@ r"""Mixing diagnostics of Markov chains: split R̂ and the block-averaged error 
 R̂ (Gelman & Rubin 1992, on split chains as in Vehtari, Gelman, Simpson, Carpenter
 & Bürkner 2021): every chain is halved, and with W the mean of the halves'
 variances and B/n the variance of their means,
-:math:`\hat R = \sqrt{((n-1)/n\,W + B/n)/W}`; 1 when the halves agree, above 1.05
+`\hat R = \sqrt{((n-1)/n\,W + B/n)/W}`; 1 when the halves agree, above 1.05
 a warning (two starts, or the two halves of one chain, that have not forgotten
 where they began). The error of a mean is the block-averaging error of
-:mod:`fenics_filament.analysis.statistics` per chain, whose plateau flag says
+`fenics_filament.analysis.statistics` per chain, whose plateau flag says
 whether the chain is long against its correlation time; τ_int is in proposals.
 """
 
@@ -43,7 +43,7 @@ def chain_statistics(chains) -> dict:
 
     ``mean``: over all samples; ``stderr``: the chains' block errors combined,
     √(Σ se²)/m; ``tau_int``: the largest chain's τ_int (proposals); ``plateau``:
-    every chain's block error plateaued; ``rhat``: :func:`gelman_rubin`.
+    every chain's block error plateaued; ``rhat``: `gelman_rubin`.
     """
     chains = np.atleast_2d(np.asarray(chains, dtype=float))
     each = [mean_and_error(c) for c in chains]

@@ -1,9 +1,9 @@
 r"""The preconditioned Crank–Nicolson Langevin chain (pCNL) on a Gaussian reference.
 
-Target :math:`\pi(x) \propto e^{-\Phi(x)}\,\mathcal N(m, C)(x)` with the
-reference Gaussian :math:`\mathcal N(m, C)`, :math:`C = P^{-1}` (banded P: the
-harmonic chain, :meth:`fenics_filament.sampling.chain.ReissnerChain.harmonic_reference`),
-optionally conditioned on a hyperplane :math:`y\cdot x = 0` (the roller's slice).
+Target `\pi(x) \propto e^{-\Phi(x)}\,\mathcal N(m, C)(x)` with the
+reference Gaussian `\mathcal N(m, C)`, `C = P^{-1}` (banded P: the
+harmonic chain, `fenics_filament.sampling.chain.ReissnerChain.harmonic_reference`),
+optionally conditioned on a hyperplane `y\cdot x = 0` (the roller's slice).
 The proposal (Beskos, Roberts, Stuart & Voss 2008; Cotter, Roberts, Stuart &
 White, Stat. Sci. 28, 424 (2013), their pCNL with step δ/2):
 
@@ -11,7 +11,7 @@ White, Stat. Sci. 28, 424 (2013), their pCNL with step δ/2):
     x' = m + \rho\,(x - m) - \beta\,C\,\nabla\Phi(x) + \sqrt{1-\rho^2}\,\xi, \qquad
     \rho = \frac{1-\delta/4}{1+\delta/4}, \quad \beta = \frac{\delta/2}{1+\delta/4},
 
-:math:`\xi \sim \mathcal N(0, C)`, accepted by exact Metropolis–Hastings with the
+`\xi \sim \mathcal N(0, C)`, accepted by exact Metropolis–Hastings with the
 proposal's Gaussian densities. Only the target's value must be exact; its
 gradient sets the efficiency. ``langevin = False`` drops the gradient (pCN); at
 δ = 4 (ρ = 0) that is the independence sampler from the reference.
@@ -38,13 +38,13 @@ def step_coefficients(delta: float) -> tuple[float, float]:
 
 
 class GaussianReference:
-    r"""The Gaussian :math:`\mathcal N(m, P^{-1})`, conditioned on :math:`y\cdot x = 0` if ``y``.
+    r"""The Gaussian `\mathcal N(m, P^{-1})`, conditioned on `y\cdot x = 0` if ``y``.
 
     ``P``: sparse SPD precision, banded in the given order (the chain's
     interleaved order has half-bandwidth 3); ``b``: the mean solves
-    :math:`P m = b` before the conditioning. One banded Cholesky factor, then
+    `P m = b` before the conditioning. One banded Cholesky factor, then
     O(n) per sample and per covariance product. Raises
-    :class:`numpy.linalg.LinAlgError` if P is not positive definite.
+    `numpy.linalg.LinAlgError` if P is not positive definite.
     """
 
     def __init__(self, P, b, y=None):
@@ -100,12 +100,12 @@ class GaussianReference:
 
 
 class PCNLChain:
-    r"""One pCNL Markov chain of a target on a :class:`GaussianReference`.
+    r"""One pCNL Markov chain of a target on a `GaussianReference`.
 
     ``target.evaluate(x)`` returns an object with ``base``, ``tempered`` (−ln π =
     base + scale·tempered, up to a constant) and their gradients ``grad_base``,
     ``grad_tempered``. ``scale`` multiplies the tempered part (replica exchange in
-    the potential amplitude, :mod:`fenics_filament.sampling.tempering`); ``step``
+    the potential amplitude, `fenics_filament.sampling.tempering`); ``step``
     δ ∈ (0, 4]; ``rng`` a numpy Generator, two draws per proposal (ξ and the
     Metropolis uniform) whatever happens, so a chain is reproducible from its seed.
     """

@@ -1,10 +1,10 @@
 r"""Replica exchange (parallel tempering) in the potential amplitude.
 
-Replica k samples :math:`\pi_k \propto e^{-U_{mech}/k_BT - s_k U_V/k_BT}` (times the
-roller's 1/R), :math:`0 = s_0 < \dots < s_{K-1} = 1`: the potential's amplitude
-V0 scaled by :math:`s_k` (the field's shape is kept). After every replica's own
+Replica k samples `\pi_k \propto e^{-U_{mech}/k_BT - s_k U_V/k_BT}` (times the
+roller's 1/R), `0 = s_0 < \dots < s_{K-1} = 1`: the potential's amplitude
+V0 scaled by `s_k` (the field's shape is kept). After every replica's own
 pCNL proposal, neighbours (k, k+1) swap states with probability
-:math:`\min\{1, e^{(s_k - s_{k+1})(t_k - t_{k+1})}\}`, :math:`t = U_V/k_BT` of each
+`\min\{1, e^{(s_k - s_{k+1})(t_k - t_{k+1})}\}`, `t = U_V/k_BT` of each
 state: the exact Metropolis ratio of the product law, whose k = K−1 marginal is
 the physical one. Even pairs on even sweeps, odd pairs on odd sweeps. Estimates
 come from the physical replica only.
@@ -29,7 +29,7 @@ def amplitude_ladder(replicas: int, power: float = 1.0) -> np.ndarray:
 
 
 class ReplicaExchange:
-    """Replicas (:class:`~fenics_filament.sampling.pcnl.PCNLChain`, ascending scale) and swaps.
+    """Replicas (`PCNLChain`, ascending scale) and swaps.
 
     ``rng``: the swap decisions' own Generator (one uniform per attempted swap).
     ``physical``: the last replica (scale 1).

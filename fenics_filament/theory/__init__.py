@@ -2,13 +2,13 @@
 
 Imports only numpy and scipy.  Modules, by responsibility:
 
-* :mod:`.sums` — ``z_n = n pi / L0`` and series evaluation with error bounds;
-* :mod:`.mho` — valley frequencies, ``phi``, modified harmonic oscillator (appendix B);
-* :mod:`.valley` — valley approximation, flexible and semiflexible (sec. III, appendix A);
-* :mod:`.strong_tension` — linear response, mode energies, excess-length sum and limits (sec. IV A);
-* :mod:`.weak_tension` — modes in a tortuous valley (sec. IV B);
-* :mod:`.persistence` — non-thermal persistence length, prestress (sec. V);
-* :mod:`.thermal` — equipartition, continuum and discrete FE chain.
+* `.sums` — ``z_n = n pi / L0`` and series evaluation with error bounds;
+* `.mho` — valley frequencies, ``phi``, modified harmonic oscillator (appendix B);
+* `.valley` — valley approximation, flexible and semiflexible (sec. III, appendix A);
+* `.strong_tension` — linear response, mode energies, excess-length sum and limits (sec. IV A);
+* `.weak_tension` — modes in a tortuous valley (sec. IV B);
+* `.persistence` — non-thermal persistence length, prestress (sec. V);
+* `.thermal` — equipartition, continuum and discrete FE chain.
 
 ``fenics_filament.theory.ensemble`` (exact ``[f_n^2]`` for the sampled
 ensembles) is a separate module, not re-exported here because it depends on

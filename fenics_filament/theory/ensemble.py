@@ -1,7 +1,7 @@
 """Exact spectra of the ensemble the sampler really draws (finite box, finite mode set).
 
 Everything here is a finite mode sum over the modes of
-:mod:`fenics_filament.potentials.spectra`, for the sine box of the paper
+`fenics_filament.potentials.spectra`, for the sine box of the paper
 (filament on the edge y = 0 or on a bulk line y = y0) and for the periodic
 (stationary) box. Beside them, the paper's continuum limits.
 
@@ -136,7 +136,7 @@ def force_mode_variance(
     line_y: float = 0.0,
     x_start: float = 0.0,
 ) -> np.ndarray:
-    """Exact [f_n²], n = 1..n_modes: the diagonal of :func:`force_mode_covariance`."""
+    """Exact [f_n²], n = 1..n_modes: the diagonal of `force_mode_covariance`."""
     return np.diag(force_mode_covariance(params, filament_length, n_modes, line_y, x_start)).copy()
 
 

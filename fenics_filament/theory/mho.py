@@ -81,7 +81,7 @@ def mho_free_energy(L0, kappa, tau, V0, xi, kT):
     This is the oscillator trace (periodic paths); it diverges
     logarithmically as ``V0 -> 0``.  Its extensive part
     ``T (w1 + w2) L0 / 2`` agrees with the pinned-end result
-    (:func:`mho_free_energy_shift`, which is measured from the ``V0 = 0``
+    (`mho_free_energy_shift`, which is measured from the ``V0 = 0``
     filament); the sub-extensive parts differ (boundary conditions).
     """
     w1, w2 = valley_frequencies(kappa, tau, V0, xi)

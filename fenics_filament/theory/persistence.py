@@ -60,7 +60,7 @@ def prestress(L0, kappa, tau, V0, xi, polarizations=2, convention="box-edge"):
     pN/µm² (energy per volume).  The text ("summing ``Delta E^bend +
     Delta E^ten`` ... two independent polarization states") gives
     ``2 (Delta E^bend + Delta E^ten)``; the equation prints
-    ``2 Delta E^bend + Delta E^ten`` (:func:`prestress_as_printed`).
+    ``2 Delta E^bend + Delta E^ten`` (`prestress_as_printed`).
     """
     eb, et = excess_energies_strong_tension(L0, kappa, tau, V0, xi, convention)
     return polarizations * (eb + et) / (L0 * xi**2)

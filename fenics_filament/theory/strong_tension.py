@@ -10,7 +10,7 @@ so the mean shape is ``u_n = -f_n / (kappa z_n^4 + tau z_n^2)``, the thermal
 part adds ``2T / (L0 (kappa z^4 + tau z^2))`` to ``<u_n^2>`` (Eq. u-n-thermal)
 and the excess length ``Delta L = (1/2) int y'^2 = (L0/4) sum z_n^2 u_n^2``
 (Eq. contour-length).  The paper's ``f_n`` is ``-dV/dy`` sampled along the
-box edge ``y = 0`` of its sine box; :func:`force_mode_variance` is its
+box edge ``y = 0`` of its sine box; `force_mode_variance` is its
 continuum (``L_y -> inf``) variance, Eq. force-variance.
 
 Units: µm, pN, pN·µm; ``V0`` in pN (energy per length), ``f_n`` in pN/µm.
@@ -183,7 +183,7 @@ def potential_energy_mode(n, L0, kappa, tau, V0, xi, convention="box-edge"):
     From Eq. Energy-Fourier-modes, ``(L0/2) f_n u_n`` at ``u_n = -f_n/K_n``:
     ``E_n^pot = -2 (Delta E_n^bend + Delta E_n^ten)`` (the total is
     ``-(Delta E^bend + Delta E^ten)``, the minimum of a linearly forced spring).
-    Eq. pot-energy-storage as printed is :func:`potential_energy_mode_as_printed`.
+    Eq. pot-energy-storage as printed is `potential_energy_mode_as_printed`.
     """
     z = mode_wavenumber(n, L0)
     K = mode_stiffness(z, kappa, tau)
@@ -212,9 +212,9 @@ def excess_length_strong_tension(
     The disorder-averaged excess length of the force-controlled ensemble with
     the continuum spectrum Eq. force-variance (thermal part excluded).
     ``n_max=None``: infinite sum with truncation-error bound; else the finite
-    mode set ``n = 1..n_max``.  Limits: :func:`excess_length_large_tension`
-    (Eq. Delta-L-large-tension), :func:`excess_length_large_bending`
-    (Eq. Delta-L-large-bending), :func:`excess_length_large_xi` (zeta(3)).
+    mode set ``n = 1..n_max``.  Limits: `excess_length_large_tension`
+    (Eq. Delta-L-large-tension), `excess_length_large_bending`
+    (Eq. Delta-L-large-bending), `excess_length_large_xi` (zeta(3)).
     """
     _check_stiff(kappa, tau)
     fac = 1.0 if convention == "box-edge" else 0.5
@@ -312,7 +312,7 @@ def pinned_to_thermal_ratio(q, E_tilde, b):
 def pinned_free_transition(E_tilde, b):
     """``q*``: the ``q = xi z`` at which the pinning excess equals the thermal bending energy.
 
-    Root of :func:`pinned_to_thermal_ratio` ``= 1`` (the ratio decreases
+    Root of `pinned_to_thermal_ratio` ``= 1`` (the ratio decreases
     monotonically in ``q``); modes with ``q < q*`` are pinned, ``q > q*`` free.
     """
 

@@ -74,12 +74,12 @@ def thermal_excess_length_long(L0, kappa, tau, kT):
     """Long filament ``Delta L_T = T L0 / (4 sqrt(kappa tau))`` (Eq. arclength-k=0, leading term).
 
     The paper's subleading ``-T/(2 tau)`` (``-1/2m``) comes from periodic
-    paths; pinned ends give ``-T/(4 tau)`` (see :func:`thermal_excess_length`).
+    paths; pinned ends give ``-T/(4 tau)`` (see `thermal_excess_length`).
     """
     return kT * L0 / (4 * np.sqrt(kappa * tau))
 
 
-#: Modes :func:`tangent_angle_step_rms` sums one by one; the tail of a longer sum is
+#: Modes `tangent_angle_step_rms` sums one by one; the tail of a longer sum is
 #: its Euler–Maclaurin integral (a mesh of 10¹² elements is refused by the memory
 #: guard, not by an array of one entry per mode).
 EXACT_TANGENT_MODES = 100_000
@@ -89,19 +89,19 @@ def tangent_angle_step_rms(L0, kappa, tau, kT, zeta_perp, dt, n_max):
     r"""rms change of the tangent angle in one time step of the exact dynamics, rad.
 
     For the linearised pinned filament each sine mode is an Ornstein–Uhlenbeck
-    process of rate :math:`\lambda_n = (\kappa z_n^4 + \tau z_n^2)/\zeta_\perp`
-    and variance :math:`\langle u_n^2\rangle` (first term of Eq. u-n-thermal), so
-    over a step :math:`\langle (\Delta u_n)^2\rangle = 2\langle u_n^2\rangle
-    (1 - e^{-\lambda_n\Delta t})`. With :math:`\theta = u'` averaged over s,
+    process of rate `\lambda_n = (\kappa z_n^4 + \tau z_n^2)/\zeta_\perp`
+    and variance `\langle u_n^2\rangle` (first term of Eq. u-n-thermal), so
+    over a step `\langle (\Delta u_n)^2\rangle = 2\langle u_n^2\rangle
+    (1 - e^{-\lambda_n\Delta t})`. With `\theta = u'` averaged over s,
 
     .. math:: \langle \Delta\theta^2\rangle = \sum_{n=1}^{n_{max}}
        \frac{2 k_BT\,(1 - e^{-\lambda_n \Delta t})}{L_0(\kappa z_n^2 + \tau)} .
 
     It is what any scheme exact at this Δt must resolve per step (implicit
     Euler damps the fast modes and turns less). Modes with
-    :math:`\kappa z_n^2 + \tau \le 0` (buckled under compression) have no
+    `\kappa z_n^2 + \tau \le 0` (buckled under compression) have no
     thermal variance and are left out. ``n_max``: the modes the mesh carries
-    (its element count). The first :data:`EXACT_TANGENT_MODES` terms are summed
+    (its element count). The first `EXACT_TANGENT_MODES` terms are summed
     exactly; beyond, the smooth ~1/n² tail Σ_{n=a+1}^{b} f(n) is
     ∫_{a+1}^{b} f dn + (f(a+1) + f(b))/2 (Euler–Maclaurin), in O(1) memory.
     """
@@ -118,7 +118,7 @@ def tangent_angle_step_rms(L0, kappa, tau, kT, zeta_perp, dt, n_max):
 
 
 def _tangent_step_tail(L0, kappa, tau, kT, zeta_perp, dt, n_max):
-    """Σ of the terms of :func:`tangent_angle_step_rms` for n = EXACT_TANGENT_MODES + 1 … n_max."""
+    """Σ of the terms of `tangent_angle_step_rms` for n = EXACT_TANGENT_MODES + 1 … n_max."""
 
     def term(n):
         z = np.pi * n / L0
@@ -190,7 +190,7 @@ def implicit_euler_mean_quadratic(K, C, G, kT, dt):
     """Stationary implicit-Euler mean of ``(1/2) y^T G y``: ``(1/2) tr(G S)``.
 
     ``= (1/2) sum_i (phi_i^T G phi_i) T / (lambda_i (1 + lambda_i dt/2))``; the
-    ``dt -> 0`` limit is :func:`chain_gibbs_mean_quadratic`.
+    ``dt -> 0`` limit is `chain_gibbs_mean_quadratic`.
     """
     _, Phi, v = implicit_euler_mode_variances(K, C, kT, dt)
     Gm = np.einsum("ij,ik,kj->j", Phi, np.asarray(G, dtype=float), Phi)
@@ -232,7 +232,7 @@ MAX_CHAIN_DOFS = 15_000
 def _banded_cholesky(A):
     """Upper banded Cholesky factor of the sparse SPD ``A`` in RCM order: (factor, order).
 
-    Raises :class:`numpy.linalg.LinAlgError` when ``A`` is not positive definite.
+    Raises `numpy.linalg.LinAlgError` when ``A`` is not positive definite.
     """
     A = sparse.csr_matrix(A)
     order = csgraph.reverse_cuthill_mckee(A, symmetric_mode=True)
@@ -259,12 +259,12 @@ def trace_inverse_product(A, G, block: int = 512) -> float:
 
 
 def chain_gibbs_mean_quadratic_sparse(K, G, kT) -> float:
-    """:func:`chain_gibbs_mean_quadratic` for sparse ``K``, ``G``: ``(1/2) T tr(G K^-1)``."""
+    """`chain_gibbs_mean_quadratic` for sparse ``K``, ``G``: ``(1/2) T tr(G K^-1)``."""
     return 0.5 * kT * trace_inverse_product(K, G)
 
 
 def implicit_euler_mean_quadratic_sparse(K, C, G, kT, dt, block: int = 512) -> float:
-    """:func:`implicit_euler_mean_quadratic` for sparse (banded) ``K``, ``C``, ``G``.
+    """`implicit_euler_mean_quadratic` for sparse (banded) ``K``, ``C``, ``G``.
 
     In the C-orthonormal modes the implicit-Euler covariance is
     ``Phi diag(T/(lambda(1 + lambda dt/2))) Phi^T = T (K + (dt/2) K C^-1 K)^-1

@@ -121,7 +121,7 @@ def flexible_free_energy(L0, tau, V0, xi, kT, include_zero_mode=False):
     Free-energy-flexible averaged).
 
     ``= (T/2) ln(sinh(w L0)/(w L0)) + Delta F`` — the pinned-end SHO part
-    (relative to the free string) plus :func:`flexible_free_energy_shift`.
+    (relative to the free string) plus `flexible_free_energy_shift`.
     Its long-filament limit is Eq. flexible-filament-free-energy.
     """
     w = _omega_flexible(L0, tau, V0, xi)
@@ -209,8 +209,8 @@ def excess_length_semiflexible(
     """Exact ``Delta L`` of the semiflexible filament, energy-controlled valleys (sec. III B).
 
     ``= Delta L_MHO + sum_n xi k~^2 / (2 D_n^2)``, ``D_n = kappa z^4 + tau z^2 + k~``:
-    the ``tau``-derivative of :func:`mho_free_energy_shift` plus
-    :func:`semiflexible_free_energy_shift` (equivalently
+    the ``tau``-derivative of `mho_free_energy_shift` plus
+    `semiflexible_free_energy_shift` (equivalently
     ``(L0/4) sum z^2 ([<u_n^2>] - <u_n^2>_{V0=0})``).  Long-filament limit:
     Eq. semiflexible-filament-length (corrected; see docs/theory.md).
     """
@@ -329,7 +329,7 @@ def excess_length_valley_force_controlled_long(L0, kappa, tau, V0, xi, kT):
     filaments.
 
     ``sqrt(k/l_P) = s = sqrt(k~/kappa)``; ``Delta L_MHO`` from
-    :func:`~fenics_filament.theory.mho.excess_length_mho_long`.
+    `excess_length_mho_long`.
     """
     k = valley_spring_constant(V0, xi)
     s = np.sqrt(k / kappa)
@@ -346,7 +346,7 @@ def excess_length_valley_force_controlled(
 
     The sum is ``(L0/4) sum z^2 k~^2 [(y0^n)^2] / D_n^2`` with
     Eq. disorder-average-variance-y-b, i.e. the ``tau``-derivative of
-    :func:`valley_free_energy_force_controlled`.
+    `valley_free_energy_force_controlled`.
     """
     k = valley_spring_constant(V0, xi)
 

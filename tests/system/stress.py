@@ -112,7 +112,7 @@ def stress_scene(
     right=None,
 ):
     """The stress filament: the paper's section (E, I), 5 µm, 50 elements, pinned–roller,
-    τ = 1 pN, 293 K, Δt = 0.01 s; steps and burn-in from :func:`relaxation_steps`."""
+    τ = 1 pN, 293 K, Δt = 0.01 s; steps and burn-in from `relaxation_steps`."""
     if steps is None:
         steps, burn_in = relaxation_steps(dt, tension, length)
     scene = {
