@@ -17,18 +17,12 @@ blocks, no C compiler. A potential is evaluated in C when its evaluation is
 Python callback per residual (the coupling's own ``update``).
 
 The library is compiled once per machine with the system C compiler into
-``$FENICS_FILAMENT_CACHE`` (`fenics_filament.potentials.patches.cache_dirs`),
+``$FENICS_FILAMENT_CACHE`` (`fenics_filament.c_library.shared_library`),
 keyed by the hash of source, flags and platform.
 """
 
 import ctypes
 import functools
-import hashlib
-import os
-import platform
-import subprocess
-import tempfile
-from pathlib import Path
 
 from petsc4py import PETSc
 
@@ -38,6 +32,7 @@ import scipy.sparse
 import ufl
 from dolfinx import cpp as _cpp
 
+from fenics_filament.c_library import CompileError, shared_library
 from fenics_filament.fe.compiled_source import NEWTON_SOURCE
 from fenics_filament.fe.newton import NewtonFailure
 from fenics_filament.potentials import patches
@@ -60,19 +55,10 @@ class NotApplicable(Exception):
 @functools.cache
 def library():
     """The compiled Newton library (ctypes), built on first use; raises NotApplicable."""
-    key = hashlib.sha256(
-        "\n".join((NEWTON_SOURCE, *FLAGS, platform.machine(), platform.system())).encode()
-    ).hexdigest()[:16]
-    errors = []
-    for directory in patches.cache_dirs():
-        try:
-            path = _build(directory, key)
-            lib = ctypes.CDLL(str(path))
-            break
-        except (OSError, subprocess.SubprocessError) as error:
-            errors.append(f"{directory}: {error}")
-    else:
-        raise NotApplicable(f"no C compiler for it ({'; '.join(errors)})")
+    try:
+        lib = shared_library("compiled_newton", NEWTON_SOURCE, FLAGS)
+    except CompileError as error:
+        raise NotApplicable(f"no C compiler for it ({error})") from None
     pointer = ctypes.POINTER(_Problem)
     lib.ff_newton.argtypes = [pointer, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
     lib.ff_assemble.argtypes = [pointer] + [ctypes.c_void_p] * 4
@@ -82,24 +68,6 @@ def library():
     for function in (lib.ff_newton, lib.ff_assemble, lib.ff_section_forces):
         function.restype = ctypes.c_int
     return lib
-
-
-def _build(directory: Path, key: str) -> Path:
-    directory.mkdir(parents=True, exist_ok=True)
-    target = directory / f"compiled_newton_{key}.so"
-    if not target.exists():
-        with tempfile.TemporaryDirectory(dir=directory) as tmp:
-            source = Path(tmp) / "newton.c"
-            source.write_text(NEWTON_SOURCE)
-            built = Path(tmp) / "newton.so"
-            subprocess.run(
-                ["cc", *FLAGS, str(source), "-o", str(built), "-lm"],
-                check=True,
-                capture_output=True,
-                timeout=120,
-            )
-            os.replace(built, target)  # atomic: concurrent ranks see one whole file
-    return target
 
 
 _p, _i32, _d, _l = ctypes.c_void_p, ctypes.c_int32, ctypes.c_double, ctypes.c_long

@@ -37,15 +37,13 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import hashlib
 import os
-import subprocess
-import tempfile
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
+
+from fenics_filament.c_library import CompileError, shared_library
 
 #: Relative ∇V error (max |error| / max |∇V|) the automatic grid aims at.
 TARGET_GRADIENT_ERROR = 1e-6
@@ -239,35 +237,8 @@ void hermite_table_eval(long n, const double *pts, const double *coef, long nx, 
 }
 """
 
-_COMPILE = ["cc", "-O3", "-fPIC", "-shared"]
-
-
-def cache_dirs() -> list[Path]:
-    """Where the compiled kernel is kept: ``$FENICS_FILAMENT_CACHE``, else
-    ``$XDG_CACHE_HOME/fenics-filament`` (``~/.cache``), then the system temp dir."""
-    root = os.environ.get("FENICS_FILAMENT_CACHE")
-    if root:
-        return [Path(root)]
-    xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return [Path(xdg) / "fenics-filament", Path(tempfile.gettempdir()) / "fenics-filament"]
-
-
-def _compiled(directory: Path, key: str) -> Path:
-    directory.mkdir(parents=True, exist_ok=True)
-    library = directory / f"hermite_table_{key}.so"
-    if not library.exists():
-        with tempfile.TemporaryDirectory(dir=directory) as tmp:
-            source = Path(tmp) / "kernel.c"
-            source.write_text(KERNEL_SOURCE)
-            built = Path(tmp) / "kernel.so"
-            subprocess.run(
-                [*_COMPILE, str(source), "-o", str(built), "-lm"],
-                check=True,
-                capture_output=True,
-                timeout=120,
-            )
-            os.replace(built, library)  # atomic: concurrent ranks see one whole file
-    return library
+#: Flags of the kernel library (`fenics_filament.c_library.shared_library`).
+_FLAGS = ("-O3", "-fPIC", "-shared")
 
 
 @functools.cache
@@ -280,17 +251,11 @@ def kernel():
     """
     if os.environ.get("FENICS_FILAMENT_NO_KERNEL", "") not in ("", "0"):
         return None
-    key = hashlib.sha256((KERNEL_SOURCE + " ".join(_COMPILE)).encode()).hexdigest()[:16]
-    errors = []
-    for directory in cache_dirs():
-        try:
-            function = ctypes.CDLL(str(_compiled(directory, key))).hermite_table_eval
-            break
-        except (OSError, subprocess.SubprocessError) as error:
-            errors.append(f"{directory}: {error}")
-    else:
+    try:
+        function = shared_library("hermite_table", KERNEL_SOURCE, _FLAGS).hermite_table_eval
+    except CompileError as error:
         warnings.warn(
-            f"hermite_table: C kernel unavailable ({'; '.join(errors)}); evaluating in numpy",
+            f"hermite_table: C kernel unavailable ({error}); evaluating in numpy",
             RuntimeWarning,
             stacklevel=2,
         )
