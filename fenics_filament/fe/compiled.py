@@ -1,15 +1,15 @@
 """The compiled Newton backend of a time step (``solver.backend = "compiled"``).
 
-The same Newton solve as the SNES problem of :func:`fenics_filament.fe.problem.overdamped_problem`
+The same Newton solve as the SNES problem of `fenics_filament.fe.problem.overdamped_problem`
 (its convergence test, MIP section-force update, rotation limit and the
-step-constant part), run in C (:mod:`fenics_filament.fe.compiled_source`): the
+step-constant part), run in C (`fenics_filament.fe.compiled_source`): the
 residual, tangent and section forces are the FFCx kernels of the problem's own
 compiled forms and expression, called by address, so the UFL forms stay the
 only statement of the equations. The linear solve is a block-tridiagonal LU of
 the 3 × 3 node blocks plus one refinement step, where SNES has PETSc's block
 LU plus one refinement; the results agree to round-off (tests/test_compiled.py).
 
-:func:`compiled_newton` builds it, or says in one sentence why it does not
+`compiled_newton` builds it, or says in one sentence why it does not
 apply (then the stepper uses SNES): a distributed mesh, forms with integrals
 other than one over all cells, a mesh whose cells do not join consecutive node
 blocks, no C compiler. A potential is evaluated in C when its evaluation is
@@ -17,18 +17,12 @@ blocks, no C compiler. A potential is evaluated in C when its evaluation is
 Python callback per residual (the coupling's own ``update``).
 
 The library is compiled once per machine with the system C compiler into
-``$FENICS_FILAMENT_CACHE`` (:func:`fenics_filament.potentials.patches.cache_dirs`),
+``$FENICS_FILAMENT_CACHE`` (`fenics_filament.c_library.shared_library`),
 keyed by the hash of source, flags and platform.
 """
 
 import ctypes
 import functools
-import hashlib
-import os
-import platform
-import subprocess
-import tempfile
-from pathlib import Path
 
 from petsc4py import PETSc
 
@@ -38,6 +32,7 @@ import scipy.sparse
 import ufl
 from dolfinx import cpp as _cpp
 
+from fenics_filament.c_library import CompileError, shared_library
 from fenics_filament.fe.compiled_source import NEWTON_SOURCE
 from fenics_filament.fe.newton import NewtonFailure
 from fenics_filament.potentials import patches
@@ -60,19 +55,10 @@ class NotApplicable(Exception):
 @functools.cache
 def library():
     """The compiled Newton library (ctypes), built on first use; raises NotApplicable."""
-    key = hashlib.sha256(
-        "\n".join((NEWTON_SOURCE, *FLAGS, platform.machine(), platform.system())).encode()
-    ).hexdigest()[:16]
-    errors = []
-    for directory in patches.cache_dirs():
-        try:
-            path = _build(directory, key)
-            lib = ctypes.CDLL(str(path))
-            break
-        except (OSError, subprocess.SubprocessError) as error:
-            errors.append(f"{directory}: {error}")
-    else:
-        raise NotApplicable(f"no C compiler for it ({'; '.join(errors)})")
+    try:
+        lib = shared_library("compiled_newton", NEWTON_SOURCE, FLAGS)
+    except CompileError as error:
+        raise NotApplicable(f"no C compiler for it ({error})") from None
     pointer = ctypes.POINTER(_Problem)
     lib.ff_newton.argtypes = [pointer, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
     lib.ff_assemble.argtypes = [pointer] + [ctypes.c_void_p] * 4
@@ -82,24 +68,6 @@ def library():
     for function in (lib.ff_newton, lib.ff_assemble, lib.ff_section_forces):
         function.restype = ctypes.c_int
     return lib
-
-
-def _build(directory: Path, key: str) -> Path:
-    directory.mkdir(parents=True, exist_ok=True)
-    target = directory / f"compiled_newton_{key}.so"
-    if not target.exists():
-        with tempfile.TemporaryDirectory(dir=directory) as tmp:
-            source = Path(tmp) / "newton.c"
-            source.write_text(NEWTON_SOURCE)
-            built = Path(tmp) / "newton.so"
-            subprocess.run(
-                ["cc", *FLAGS, str(source), "-o", str(built), "-lm"],
-                check=True,
-                capture_output=True,
-                timeout=120,
-            )
-            os.replace(built, target)  # atomic: concurrent ranks see one whole file
-    return target
 
 
 _p, _i32, _d, _l = ctypes.c_void_p, ctypes.c_int32, ctypes.c_double, ctypes.c_long
@@ -156,11 +124,11 @@ def _cell_kernel(form) -> int:
 
 
 class CompiledNewton:
-    """The compiled Newton solve of one :class:`~fenics_filament.fe.problem.OverdampedProblem`.
+    """The compiled Newton solve of one `OverdampedProblem`.
 
-    :meth:`solve` advances ``system.w`` as ``solve_checked(built.problem)`` does
-    (returns the iteration count, raises :class:`NewtonFailure`, counts shortened
-    steps in ``problem.rotation_limit``); :meth:`self_check` compares one residual,
+    `solve` advances ``system.w`` as ``solve_checked(built.problem)`` does
+    (returns the iteration count, raises `NewtonFailure`, counts shortened
+    steps in ``problem.rotation_limit``); `self_check` compares one residual,
     Jacobian and section-force evaluation with dolfinx's.
     """
 

@@ -1,4 +1,4 @@
-"""Bicubic Hermite patch tables of a :class:`RandomField`: the ``hermite_table`` method.
+"""Bicubic Hermite patch tables of a `RandomField`: the ``hermite_table`` method.
 
 Built once per realisation (docs/field_evaluation.md):
 
@@ -21,31 +21,29 @@ is reflected, and V = σxσy V', ∇V = (σy V'_x, σx V'_y),
 memory of the full period; the interpolant stays C¹ across the reflection lines
 because the nodal data there are exact). Periodic box: one period.
 
-Kernel: the per-point loop is a small C function (:data:`KERNEL_SOURCE`), compiled
+Kernel: the per-point loop is a small C function (`KERNEL_SOURCE`), compiled
 once with the system C compiler (which DOLFINx's JIT needs anyway) into
 ``$FENICS_FILAMENT_CACHE`` (default ``~/.cache/fenics-filament``) and called
 through ctypes. numpy calls on (N, 12)-sized operands cost ≈ 3–10 µs each here,
-so the same arithmetic in numpy (:meth:`HermiteTable.evaluate_numpy`, the fallback
+so the same arithmetic in numpy (`HermiteTable.evaluate_numpy`, the fallback
 if compiling fails or ``FENICS_FILAMENT_NO_KERNEL=1``) takes ≈ 0.2 ms at 401 points.
 
 Grid: ``params.grid`` if given, else the coarsest grid whose a-priori estimate
-(:func:`gradient_error_estimate`) of the relative ∇V error is below
-:data:`TARGET_GRADIENT_ERROR`.
+(`gradient_error_estimate`) of the relative ∇V error is below
+`TARGET_GRADIENT_ERROR`.
 """
 
 from __future__ import annotations
 
 import ctypes
 import functools
-import hashlib
 import os
-import subprocess
-import tempfile
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
+
+from fenics_filament.c_library import CompileError, shared_library
 
 #: Relative ∇V error (max |error| / max |∇V|) the automatic grid aims at.
 TARGET_GRADIENT_ERROR = 1e-6
@@ -55,7 +53,7 @@ TARGET_GRADIENT_ERROR = 1e-6
 #: gets the finest grid below it, and a warning with its estimated error.
 MAX_TABLE_BYTES = 2**27
 
-#: Safety factor of :func:`gradient_error_estimate`: the measured max |error| /
+#: Safety factor of `gradient_error_estimate`: the measured max |error| /
 #: max |∇V| is 0.74–1.05 times the bare rms-ratio estimate (exponential and force
 #: controlled, sine and periodic, docs/field_evaluation.md).
 ESTIMATE_CALIBRATION = 1.5
@@ -73,7 +71,7 @@ def gradient_error_estimate(field, spacing: tuple[float, float]) -> float:
     (k h)⁴/384 of its amplitude per direction; with the modes' gradient
     amplitudes w_k = |A_k| |k| the estimate is the rms ratio
     sqrt(Σ (w_k e_k)²) / sqrt(Σ w_k²), e_k = ((k_x h_x)⁴ + (k_y h_y)⁴)/384,
-    times :data:`ESTIMATE_CALIBRATION`.
+    times `ESTIMATE_CALIBRATION`.
     """
     kx, ky = field._wavenumbers
     w = np.abs(field.amplitudes) * np.hypot(kx[:, None], ky[None, :])
@@ -91,8 +89,8 @@ def _spacing(field, cells) -> tuple[float, float]:
 
 def _cells(field, target: float) -> tuple[tuple[int, int], bool]:
     """The table's cells: ``params.grid``, or the coarsest grid of near-square cells
-    (refined in steps of ≈ 5 %) whose :func:`gradient_error_estimate` <= ``target``
-    within :data:`MAX_TABLE_BYTES`; and whether that cap stopped the refinement first."""
+    (refined in steps of ≈ 5 %) whose `gradient_error_estimate` <= ``target``
+    within `MAX_TABLE_BYTES`; and whether that cap stopped the refinement first."""
     p = field.params
     if p.grid is not None:
         return tuple(p.grid), False
@@ -110,7 +108,7 @@ def _cells(field, target: float) -> tuple[tuple[int, int], bool]:
 
 
 def table_grid(field, target: float = TARGET_GRADIENT_ERROR) -> tuple[int, int]:
-    """Cells (nx, ny) of the table (:func:`_cells`; a ``RuntimeWarning`` with its
+    """Cells (nx, ny) of the table (`_cells`; a ``RuntimeWarning`` with its
     estimated error if the memory cap stopped the automatic grid short of ``target``)."""
     cells, capped = _cells(field, target)
     if capped:
@@ -132,7 +130,7 @@ def table_bytes(field, target: float = TARGET_GRADIENT_ERROR) -> int:
 
 def table_meets_target(field, target: float = TARGET_GRADIENT_ERROR) -> bool:
     """Whether ``field``'s table (``params.grid`` or automatic, within
-    :data:`MAX_TABLE_BYTES`) has an estimated relative ∇V error <= ``target``."""
+    `MAX_TABLE_BYTES`) has an estimated relative ∇V error <= ``target``."""
     cells = _cells(field, target)[0]
     return gradient_error_estimate(field, _spacing(field, cells)) <= target
 
@@ -239,35 +237,8 @@ void hermite_table_eval(long n, const double *pts, const double *coef, long nx, 
 }
 """
 
-_COMPILE = ["cc", "-O3", "-fPIC", "-shared"]
-
-
-def cache_dirs() -> list[Path]:
-    """Where the compiled kernel is kept: ``$FENICS_FILAMENT_CACHE``, else
-    ``$XDG_CACHE_HOME/fenics-filament`` (``~/.cache``), then the system temp dir."""
-    root = os.environ.get("FENICS_FILAMENT_CACHE")
-    if root:
-        return [Path(root)]
-    xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return [Path(xdg) / "fenics-filament", Path(tempfile.gettempdir()) / "fenics-filament"]
-
-
-def _compiled(directory: Path, key: str) -> Path:
-    directory.mkdir(parents=True, exist_ok=True)
-    library = directory / f"hermite_table_{key}.so"
-    if not library.exists():
-        with tempfile.TemporaryDirectory(dir=directory) as tmp:
-            source = Path(tmp) / "kernel.c"
-            source.write_text(KERNEL_SOURCE)
-            built = Path(tmp) / "kernel.so"
-            subprocess.run(
-                [*_COMPILE, str(source), "-o", str(built), "-lm"],
-                check=True,
-                capture_output=True,
-                timeout=120,
-            )
-            os.replace(built, library)  # atomic: concurrent ranks see one whole file
-    return library
+#: Flags of the kernel library (`fenics_filament.c_library.shared_library`).
+_FLAGS = ("-O3", "-fPIC", "-shared")
 
 
 @functools.cache
@@ -280,17 +251,11 @@ def kernel():
     """
     if os.environ.get("FENICS_FILAMENT_NO_KERNEL", "") not in ("", "0"):
         return None
-    key = hashlib.sha256((KERNEL_SOURCE + " ".join(_COMPILE)).encode()).hexdigest()[:16]
-    errors = []
-    for directory in cache_dirs():
-        try:
-            function = ctypes.CDLL(str(_compiled(directory, key))).hermite_table_eval
-            break
-        except (OSError, subprocess.SubprocessError) as error:
-            errors.append(f"{directory}: {error}")
-    else:
+    try:
+        function = shared_library("hermite_table", KERNEL_SOURCE, _FLAGS).hermite_table_eval
+    except CompileError as error:
         warnings.warn(
-            f"hermite_table: C kernel unavailable ({'; '.join(errors)}); evaluating in numpy",
+            f"hermite_table: C kernel unavailable ({error}); evaluating in numpy",
             RuntimeWarning,
             stacklevel=2,
         )
@@ -335,7 +300,7 @@ class HermiteTable:
 
     @classmethod
     def build(cls, field, cells: tuple[int, int] | None = None) -> HermiteTable:
-        """The table of ``field`` (``cells`` default: :func:`table_grid`)."""
+        """The table of ``field`` (``cells`` default: `table_grid`)."""
         import time
 
         start = time.perf_counter()
@@ -386,7 +351,7 @@ class HermiteTable:
         return out[:n], out[n : 3 * n].reshape(n, 2), out[3 * n :].reshape(n, 2, 2)
 
     def evaluate_numpy(self, points: np.ndarray):
-        """:meth:`evaluate` in numpy (the kernel's arithmetic, vectorised over points)."""
+        """`evaluate` in numpy (the kernel's arithmetic, vectorised over points)."""
         n = points.shape[0]
         cells = self._cells
         s = points - self._origin
