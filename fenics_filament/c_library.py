@@ -2,7 +2,7 @@
 
 Two pieces of the package are C source held in Python strings: the Hermite table's
 evaluation kernel (`fenics_filament.potentials.patches`) and the compiled Newton
-step (`fenics_filament.fe.compiled_source`). :func:`shared_library` compiles one
+step (`fenics_filament.fe.compiled_source`). `shared_library` compiles one
 with the system C compiler at first use and loads it with ctypes. A library is
 keyed by the hash of its source, its flags and the platform, compiled into a
 temporary file and renamed into place, so concurrent MPI ranks and the nodes of a
@@ -54,7 +54,7 @@ def _built(directory: Path, name: str, source: str, flags: Sequence[str], key: s
 def shared_library(name: str, source: str, flags: Sequence[str]) -> ctypes.CDLL:
     """The C library ``name`` compiled from ``source`` with ``cc *flags``, loaded.
 
-    Tries each of :func:`cache_dirs` in turn; raises :class:`CompileError` if none
+    Tries each of `cache_dirs` in turn; raises `CompileError` if none
     can build or load it.
     """
     key = hashlib.sha256(
