@@ -61,7 +61,7 @@ def test_every_repository_path_the_docs_name_exists():
 
 def test_no_docstring_carries_sphinx_roles():
     """The docs are not built (docs/index.md): a reference is a dotted path in backquotes,
-    so a Sphinx role (`x`) in the package or the forms would render nowhere."""
+    so a Sphinx role in the package or the forms would render nowhere."""
     role = re.compile(r":(?:math|func|class|mod|meth|attr|data|obj|ref|eq):`")
     found = [
         f"{path.relative_to(ROOT)}:{number}"
