@@ -24,6 +24,8 @@ Nothing here steps in time or ramps loads: that is the physics layer
 (`fenics_filament.physics`).
 """
 
+import inspect
+import weakref
 from dataclasses import dataclass
 
 from petsc4py import PETSc
@@ -327,17 +329,19 @@ def _attach_step_part(problem, step: StepConstantPart) -> None:
     f_kwargs, j_kwargs = dict(f_kwargs or {}), dict(j_kwargs or {})
     product = b.duplicate()
     same = PETSc.Mat.Structure.SAME_NONZERO_PATTERN
+    J = problem.J  # not ``problem``: the SNES holds these callbacks, and a callback
+    # holding the problem would make a cycle through PETSc that no collector frees
 
     def residual(snes_, x, b_):
         function(snes_, x, b_, **f_kwargs)
-        step.matrix(problem.J).mult(x, product)
+        step.matrix(J).mult(x, product)
         b_.axpy(1.0, product)
         with b_.localForm() as local:
             local.array[:] += step.vector
 
     def jacobian_(snes_, x, A_, P_):
         jacobian(snes_, x, A_, P_, **j_kwargs)
-        A_.axpy(1.0, step.matrix(problem.J), same)
+        A_.axpy(1.0, step.matrix(J), same)
 
     snes.setFunction(residual, b)
     snes.setJacobian(jacobian_, A, P)
@@ -376,8 +380,28 @@ def newton_problem(
     if coupling is not None:
         _attach_coupling(problem, coupling)
     if monitor is not None:
-        problem.solver.setMonitor(monitor)
+        problem.solver.setMonitor(_held_weakly(monitor))
     return problem
+
+
+def _held_weakly(callback):
+    """``callback``, or for a bound method a caller that holds its object weakly.
+
+    The SNES keeps its callbacks in PETSc, out of sight of Python's cycle
+    collector: a callback that refers back to the object owning the problem
+    (a solver's own ``_monitor``) would keep that object, its mesh and its MPI
+    communicators alive for the life of the process.
+    """
+    if not inspect.ismethod(callback):
+        return callback
+    method = weakref.WeakMethod(callback)
+
+    def call(*args):
+        bound = method()
+        if bound is not None:
+            bound(*args)
+
+    return call
 
 
 def _attach_lean_residual(problem) -> None:
