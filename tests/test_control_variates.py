@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import assert_within
 
 from fenics_filament.analysis.control_variates import control_variate_mean
 
@@ -36,14 +37,14 @@ def test_unbiased_and_its_stated_error_is_the_spread_over_seeds(known_mean):
         plain.append(r["plain_mean"])
     est, stated, plain = map(np.array, (est, stated, plain))
     se_mean = est.std(ddof=1) / np.sqrt(SEEDS)
-    assert abs(est.mean() - TRUE_MEAN) < 4 * se_mean
+    assert_within((est.mean(), se_mean), TRUE_MEAN, what="control-variate mean")
     diff = est - plain  # paired: the same seeds
-    assert abs(diff.mean()) < 4 * diff.std(ddof=1) / np.sqrt(SEEDS)
+    assert_within((diff.mean(), diff.std(ddof=1) / np.sqrt(SEEDS)), 0.0, what="paired with plain")
     var = est.var(ddof=1)
     centred = (est - est.mean()) ** 2
     var_se = centred.std(ddof=1) / np.sqrt(SEEDS)
     stated_se = stated.std(ddof=1) / np.sqrt(SEEDS)
-    assert abs(stated.mean() - var) < 4 * np.hypot(var_se, stated_se), (stated.mean(), var)
+    assert_within((stated.mean(), np.hypot(var_se, stated_se)), var, what="stated SE^2")
     fraction = 0.0 if known_mean else PAIRS / CONTROLS
     predicted = 1.0 - (1.0 - fraction) * RHO**2  # large-n value of var(θ)/var(ȳ)
     ratio = var / plain.var(ddof=1)

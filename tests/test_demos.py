@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_apart, assert_within
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -85,9 +86,11 @@ def test_excess_length_at_strong_tension_is_the_exact_sum(tmp_path):
     gibbs, euler = by["implicit_euler_gibbs"], by["implicit_euler"]
     assert gibbs["systems"] == 4 and gibbs["filaments"] == 20
     dl, se = gibbs["mean_with_unresolved_modes"], gibbs["stderr"]
-    assert abs(dl - gibbs["strong_tension"]) < 4 * se, (dl, se, gibbs["strong_tension"])
-    assert dl - gibbs["thermal_continuum"] > 4 * se  # the disorder part is seen
-    assert abs(euler["mean_with_unresolved_modes"] - euler["strong_tension"]) > 4 * euler["stderr"]
+    assert_within((dl, se), gibbs["strong_tension"], what="<dL> at 5 pN")
+    assert dl > gibbs["thermal_continuum"]
+    assert_apart((dl, se), gibbs["thermal_continuum"], 4, what="the disorder part")
+    euler_dl = (euler["mean_with_unresolved_modes"], euler["stderr"])
+    assert_apart(euler_dl, euler["strong_tension"], 4, what="implicit Euler's bias")
     assert report["implicit_euler_bias"][0]["ratio"] < 0.8
     assert (tmp_path / "excess_length_vs_tension.csv").is_file()
     parsed = demo.arguments([*args, *sampler])
@@ -103,9 +106,10 @@ def test_excess_length_at_strong_tension_is_the_exact_sum(tmp_path):
     assert gibbs["equilibrium_systems"] == 4 and gibbs["paired_systems"] == 4
     assert gibbs["equilibrium_mixed"] and gibbs["equilibrium_filaments_above_rhat"] == 0
     combined = np.hypot(se, gibbs["equilibrium_stderr"])
-    assert abs(gibbs["equilibrium_mean"] - dl) < 4 * combined, (gibbs["equilibrium_mean"], dl)
+    assert_within((gibbs["equilibrium_mean"], combined), dl, what="equilibrium against Brownian")
     paired, paired_se = gibbs["paired_difference"], gibbs["paired_difference_stderr"]
-    assert abs(paired) < 4 * paired_se and paired_se < 0.25 * combined, (paired, paired_se)
+    assert_within((paired, paired_se), 0.0, what="paired difference")
+    assert paired_se < 0.25 * combined, (paired, paired_se)
 
 
 def test_common_random_numbers_reduce_the_error_of_the_disorder_part(tmp_path):
@@ -125,7 +129,7 @@ def test_common_random_numbers_reduce_the_error_of_the_disorder_part(tmp_path):
     (row,) = demo.main([*args, "--out", str(tmp_path)])
     assert row["systems"] == 6
     thermal, thermal_se = row["thermal_excess_length"], row["thermal_excess_length_stderr"]
-    assert abs(thermal - row["thermal_continuum"]) < 4 * thermal_se, row
+    assert_within((thermal, thermal_se), row["thermal_continuum"], what="thermal part")
     assert row["paired_stderr"] < 0.1 * row["unpaired_stderr"], row
 
 
@@ -149,9 +153,11 @@ def test_long_modes_are_pinned_short_modes_free(tmp_path):
     free = slice(9, 30)
     sums = np.array(r["E_bend_by_system"])[:, free].sum(axis=1)
     sums_se = np.std(sums, ddof=1) / np.sqrt(sums.size)
-    assert abs(sums.mean() - theory[free].sum()) < 4 * sums_se, E[free] / theory[free]
-    assert np.all(E[:2] - np.array(r["E_thermal"])[:2] > 4 * se[:2])
-    assert abs(r["G"][0] - r["G_theory"][0]) < 4 * r["G_stderr"][0]
+    assert_within((sums.mean(), sums_se), theory[free].sum(), what="energy in modes 10-30")
+    for n in (0, 1):
+        assert E[n] > r["E_thermal"][n]
+        assert_apart((E[n], se[n]), r["E_thermal"][n], 4, what=f"mode {n + 1} pinned")
+    assert_within((r["G"][0], r["G_stderr"][0]), r["G_theory"][0], what="G(0)")
 
 
 def test_slices_merge_to_the_whole_run_and_no_run_is_replaced(tmp_path):

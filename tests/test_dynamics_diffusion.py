@@ -19,13 +19,12 @@ import dolfinx_solver  # noqa: F401
 
 import numpy as np
 import pytest
+from conftest import assert_within
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.overdamped import OverdampedStepper
-
-Z = 4.0
 
 
 @pytest.mark.parametrize("scheme", ["implicit_euler", "midpoint", "implicit_euler_gibbs"])
@@ -78,6 +77,6 @@ def test_free_rod_diffusion(scheme):
     for name, sample in (("parallel", par), ("perpendicular", perp), ("rotation", rot)):
         m = mean_and_error(sample)
         assert m["stderr"] < 0.05 * expected[name]
-        assert abs(m["mean"] - expected[name]) < Z * m["stderr"], (name, m, expected[name])
+        assert_within(m, expected[name], what=f"{name} displacement per step")
     # (The continuum rod's 24 kT Δt/(ζ_⊥ L³) is 2h²/L² = 2 % above the trapezoidal value,
     # below this sample's resolution: not asserted.)

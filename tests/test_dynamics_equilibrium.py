@@ -11,6 +11,7 @@ import dolfinx_solver  # noqa: F401
 
 import numpy as np
 import pytest
+from conftest import assert_apart, assert_within
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.fe.linearisation import excess_length_hessian, sine_mode_functionals
@@ -21,7 +22,6 @@ from fenics_filament.physics.static import solve_static
 from fenics_filament.theory import thermal
 
 TAU = 1.0  # pN
-Z = 4.0  # tolerance in standard errors
 
 
 def _run(dt, steps, elements=16, length=2.0, seed=3, modes=(1, 2, 3), scheme="implicit_euler"):
@@ -82,9 +82,9 @@ def test_excess_length_matches_implicit_euler_chain(finite_dt):
     )
     gibbs = r["dl_static"] + thermal.chain_gibbs_mean_quadratic(r["K"], r["G"], kT)
     m = mean_and_error(r["dl"])
-    assert abs(m["mean"] - expected) < Z * m["stderr"], (m, expected)
+    assert_within(m, expected, what="<dL>")
     # The finite-Δt bias is resolved: the Gibbs value is far outside the error bar.
-    assert abs(m["mean"] - gibbs) > 10 * m["stderr"], (m, gibbs)
+    assert_apart(m, gibbs, 10, what="<dL> against Gibbs")
     assert r["stepper"].statistics.failed_solves == 0
 
 
@@ -94,13 +94,13 @@ def test_mode_variances_match_implicit_euler_chain(finite_dt):
     expected = np.einsum("ni,ij,nj->n", r["A"], S, r["A"])
     for n in range(len(expected)):
         m = mean_and_error(r["un"][:, n] ** 2)
-        assert abs(m["mean"] - expected[n]) < Z * m["stderr"], (n + 1, m, expected[n])
+        assert_within(m, expected[n], what=f"<u_{n + 1}^2>")
         assert m["stderr"] < 0.1 * expected[n]  # the test has power
     # Mode 1 carries implicit Euler's bias 1/(1 + λ dt/2) visibly.
     gibbs = thermal.chain_gibbs_covariance(r["K"], r["stepper"].kT)
     g1 = r["A"][0] @ gibbs @ r["A"][0]
     m1 = mean_and_error(r["un"][:, 0] ** 2)
-    assert abs(m1["mean"] - g1) > 3 * m1["stderr"]
+    assert_apart(m1, g1, 3, what="<u_1^2> against Gibbs")
 
 
 def _equipartition(steps, power):
@@ -113,7 +113,7 @@ def _equipartition(steps, power):
         energy = r["lam"][i] * r["am"][:, i] ** 2
         m = mean_and_error(energy)
         assert m["stderr"] < power * kT  # the test has power
-        assert abs(m["mean"] - kT) < Z * m["stderr"], (i, m, kT)
+        assert_within(m, kT, what=f"energy of mode {i + 1}")
 
 
 def test_equipartition_as_dt_to_zero():

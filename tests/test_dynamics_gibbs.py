@@ -12,6 +12,7 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 
 import numpy as np
 import pytest
+from conftest import ar1_mean_square_stderr, assert_apart, assert_within
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble.runner import run_scene
@@ -72,9 +73,12 @@ def test_equipartition_mode_by_mode_on_the_main_job_filament():
     """⟨u_n²⟩ of sine modes n = 1 … 360 of the paper's filament at Δt = 0.01 s, 2000 steps.
 
     Against the chain's Gibbs variances a_n·(k_BT K⁻¹)·a_n, each within 4 of its
-    own block-averaged standard errors. λΔt runs from 0.02 (n = 1) to ~4e5
-    (n = 360); implicit Euler would give 1/(1 + λΔt/2) of Gibbs, below 0.5 from
-    n = 5 on (its errors are ~2 % there: the test can fail it many times over).
+    own block-averaged standard errors; where the blocks have no plateau (mode 1,
+    whose τ_int ≈ 25 steps is long against 1900 samples) within 4 of the larger of
+    that and the error of a linear mode of its rate (`ar1_mean_square_stderr`).
+    λΔt runs from 0.02 (n = 1) to ~4e5 (n = 360); implicit Euler would give
+    1/(1 + λΔt/2) of Gibbs, below 0.5 from n = 5 on (its errors are ~2 % there:
+    the test can fail it many times over).
     The last modes below the mesh's limit (n ≳ 0.95 N: 0.64 of Gibbs at n = 390,
     0.015 at 399, measured) are shear-dominated zig-zags, stiff modes that the
     soft-stiffness noise leaves to implicit Euler; they carry < 0.3 % of ⟨ΔL⟩.
@@ -96,7 +100,10 @@ def test_equipartition_mode_by_mode_on_the_main_job_filament():
     u2 = np.array(amplitudes) ** 2
     for i, n in enumerate(modes):
         est = mean_and_error(u2[:, i])
-        assert abs(est["mean"] - gibbs[i]) < 4 * est["stderr"], (n, est["mean"] / gibbs[i], est)
+        if not est["plateau"]:  # mode 1: 1900 steps ≈ 80 τ_int, too short for blocks
+            model = ar1_mean_square_stderr(gibbs[i], 1 / (1 + lam[n - 1] * 0.01), u2.shape[0])
+            est = {**est, "stderr": max(est["stderr"], model), "plateau": None}
+        assert_within(est, gibbs[i], what=f"<u_{n}^2>")
         if n >= 5:
             assert est["stderr"] / gibbs[i] < 0.1  # sharp where implicit Euler is < 0.5
     assert stepper.statistics.max_depth <= 1
@@ -117,8 +124,9 @@ def test_main_job_filament_matches_gibbs_and_implicit_euler_does_not(tmp_path):
     g, e = gibbs["excess_length"], euler["excess_length"]
     reference = gibbs["theory"]["chain_gibbs"]
     assert gibbs["theory"]["chain_scheme"] == reference
-    assert abs(g["mean"] - reference) < 4 * g["stderr_thermal"] + 0.02 * reference, (g, reference)
-    assert (reference - e["mean"]) > 10 * e["stderr_thermal"], (e, reference)
+    assert_within((g["mean"], g["stderr_thermal"]), reference, budget=0.02 * reference)
+    assert e["mean"] < reference
+    assert_apart((e["mean"], e["stderr_thermal"]), reference, 10)
     assert euler["theory"]["deviation_in_stderr"] == pytest.approx(
         (e["mean"] - euler["theory"]["chain_implicit_euler"]) / e["stderr_thermal"]
     )
@@ -138,6 +146,6 @@ def test_coarse_mesh_plus_unresolved_modes_gives_the_continuum(tmp_path):
     el, theory = summary["excess_length"], summary["theory"]
     continuum = theory["continuum"]
     assert continuum - theory["chain_gibbs"] > 0.4 * continuum
-    deviation = el["mean_with_unresolved_modes"] - continuum
-    assert abs(deviation) < 4 * el["stderr_thermal"] + 0.01 * continuum, (el, theory)
+    corrected = (el["mean_with_unresolved_modes"], el["stderr_thermal"])
+    assert_within(corrected, continuum, budget=0.01 * continuum, what="corrected <dL>")
     assert abs(el["mean"] - continuum) > 0.4 * continuum  # the correction is what matters

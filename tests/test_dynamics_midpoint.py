@@ -13,6 +13,7 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 
 import numpy as np
 import pytest
+from conftest import ar1_mean_square_stderr, assert_within
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.fe.linearisation import excess_length_hessian, sine_mode_functionals
@@ -75,7 +76,9 @@ def test_equipartition_mode_by_mode_at_large_dt():
     variances a_n·(kT K⁻¹)·a_n, for modes n = 1 … 12 whose λΔt spans ~0.5 … 1e3.
 
     Each mode's variance is estimated with its block-averaged error (u_n² is a
-    correlated series); the tolerance is 4 standard errors per mode. Implicit
+    correlated series; where its blocks have no plateau, the larger of that and the
+    error of a linear mode of its rate, `ar1_mean_square_stderr`); the tolerance is
+    4 standard errors per mode. Implicit
     Euler at this Δt gives 1/(1 + λΔt/2) of Gibbs: < 0.5 for n ≥ 3, so the test
     has the power to fail a first-order scheme.
     """
@@ -95,5 +98,9 @@ def test_equipartition_mode_by_mode_at_large_dt():
     u2 = np.array(amplitudes) ** 2
     for i, n in enumerate(modes):
         est = mean_and_error(u2[:, i])
-        assert abs(est["mean"] - gibbs[i]) < 4 * est["stderr"], (n, est, gibbs[i], lam[i] * 0.01)
+        if not est["plateau"]:  # a slow mode: too few correlation times for blocks
+            x = lam[i] * 0.01
+            model = ar1_mean_square_stderr(gibbs[i], (1 - x / 2) / (1 + x / 2), u2.shape[0])
+            est = {**est, "stderr": max(est["stderr"], model), "plateau": None}
+        assert_within(est, gibbs[i], what=f"<u_{n}^2> (lambda dt = {lam[i] * 0.01:.3g})")
     assert lam[0] * 0.01 < 1 and lam[len(modes) - 1] * 0.01 > 100

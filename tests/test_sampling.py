@@ -15,6 +15,7 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 
 import numpy as np
 import pytest
+from conftest import assert_within
 from dolfinx import fem
 
 from fenics_filament.analysis.references import thermal_reference
@@ -160,11 +161,11 @@ def test_no_potential_matches_the_chains_exact_gibbs_law(supports, tension):
     chain = ReissnerChain(scene.filament, scene.supports, stepper.kT)
     sampler, dl, amplitudes = _run(chain, 20_000, 2_000, seed=11, modes=modes)
     est = chain_statistics([dl])
-    assert abs(est["mean"] - reference["chain_gibbs"]) < 4 * est["stderr"], (est, reference)
+    assert_within(est, reference["chain_gibbs"], what="<dL>")
     assert est["stderr"] < 0.02 * reference["chain_gibbs"]  # sharp enough to mean something
     for i, n in enumerate(modes):
         mode = chain_statistics([amplitudes[:, i] ** 2])
-        assert abs(mode["mean"] - gibbs_modes[i]) < 4 * mode["stderr"], (n, mode, gibbs_modes[i])
+        assert_within(mode, gibbs_modes[i], what=f"<u_{n}^2>")
     assert sampler.acceptance > 0.9
 
 

@@ -10,6 +10,7 @@ known by quadrature. The code path is the one the equilibrium run uses
 
 import numpy as np
 import pytest
+from conftest import assert_apart, assert_within
 from scipy import integrate, sparse
 
 from fenics_filament.sampling import (
@@ -74,8 +75,10 @@ def test_replica_exchange_recovers_both_wells_where_one_chain_does_not():
     single = [sample_left(1, start, seed)[0] for start, seed in ((A, 3), (-A, 4))]
     pt = chain_statistics(tempered[:1])
     one = chain_statistics(single[:1])
-    assert abs(pt["mean"] - exact) < 4 * pt["stderr"] and pt["stderr"] < 0.03, pt
-    assert abs(one["mean"] - exact) > 4 * one["stderr"], one
+    assert_within(pt, exact, what="tempered left-well weight")
+    assert pt["stderr"] < 0.03, pt
+    # A chain caught in one well has no honest error bar (no plateau): only its distance counts.
+    assert_apart(one, exact, 4, require_plateau=False, what="one chain's left-well weight")
     assert chain_statistics(tempered)["rhat"] < 1.05
     assert chain_statistics(single)["rhat"] > 1.05
 
