@@ -13,9 +13,9 @@ import time
 
 import dolfinx_solver  # noqa: F401
 
+from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper
 
 
 def measure(elements, count, steps, dt=0.01, solver=None):
@@ -28,7 +28,7 @@ def measure(elements, count, steps, dt=0.01, solver=None):
         }
     )
     system = FilamentSystem(scene.filament, scene.supports)
-    stepper = OverdampedStepper(system, scene.environment, scene.drag, dt, scene.solver)
+    stepper = brownian_stepper(scene, solver=scene.solver, system=system)
     warm = steps // 10
     for k in range(warm):
         stepper.step(k)

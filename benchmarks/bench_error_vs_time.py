@@ -34,10 +34,10 @@ import numpy as np
 
 from fenics_filament.analysis.references import thermal_reference, unresolved_modes
 from fenics_filament.analysis.statistics import mean_and_error
+from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import sine_mode_functionals
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper
 from fenics_filament.physics.static import solve_static
 from fenics_filament.theory import thermal
 
@@ -66,9 +66,7 @@ def exact_mode_variance(scene) -> float:
     single = scene_for(scene.filament.elements, scene.time.dt, scene.time.scheme, 1)
     system = FilamentSystem(single.filament, single.supports)
     solve_static(system, single.solver)
-    stepper = OverdampedStepper(
-        system, single.environment, single.drag, single.time.dt, single.solver, name="exact"
-    )
+    stepper = brownian_stepper(single, solver=single.solver, system=system, name="exact")
     K, _, free = stepper.linearisation()
     a = sine_mode_functionals(system, free, (1,))[0]
     return float(a @ thermal.chain_gibbs_covariance(K, stepper.kT) @ a)
@@ -82,9 +80,7 @@ def run_point(elements: int, dt: float, scheme: str, budget: float) -> dict:
     system = FilamentSystem(scene.filament, scene.supports)
     solve_static(system, scene.solver)
     static = system.w.x.array.copy()
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, dt, scene.solver, seed=7, scheme=scheme
-    )
+    stepper = brownian_stepper(scene, solver=scene.solver, seed=7, system=system)
     # u_1 of every filament: the sine functional restricted to each filament's nodes.
     rows = []
     for i in range(scene.filament.count):

@@ -49,8 +49,9 @@ from scipy.linalg import lapack
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble.tasks import brownian_stepper
-from fenics_filament.io.scene import brownian_solver, scene_from_mapping
+from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.trajectory import Trajectory
+from fenics_filament.plan import brownian_solver
 from fenics_filament.potentials import brownian_evaluation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -116,7 +117,7 @@ def build(
 ):
     """(stepper, start state) as the Brownian task builds them (static start, realisation 0).
 
-    The Newton settings are the run's (``io.scene.brownian_solver``: the thermal step
+    The Newton settings are the run's (``plan.brownian_solver``: the thermal step
     test) unless ``solver`` (a `Solver`) is given; the potential's ``auto``
     evaluation is resolved as the run resolves it (``stepper.evaluation``).
     ``ordering``: the LU ordering instead of the default (``natural``), e.g. ``nd``.

@@ -26,6 +26,7 @@ from fenics_filament.errors import RunIncomplete, SceneError
 from fenics_filament.estimate import available_memory, estimate, memory_problem
 from fenics_filament.io.console import NOTHING_TO_COMPUTE, reference_block, result_block
 from fenics_filament.io.scene import load_scene, main_scene, scene_json
+from fenics_filament.plan import resolve
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -192,25 +193,28 @@ def _unexpected(exc: Exception) -> int:
 
 
 def _load(args):
-    # Validation first: no dolfinx import (and no JIT) before the scene is known good;
-    # only the functions that run a scene import the dolfinx layers, when they run.
+    """The scene of ``args``, resolved once (`fenics_filament.plan.resolve`): its plan.
 
+    Validation first: no dolfinx import (and no JIT) before the scene is known good
+    and resolved (the step-size guard included); only the functions that run a
+    scene import the dolfinx layers, when they run.
+    """
     try:
-        return load_scene(args.scene) if args.scene else main_scene()
+        return resolve(load_scene(args.scene) if args.scene else main_scene())
     except SceneError as exc:
         raise _Exit(EXIT_USAGE, f"invalid scene: {exc}") from None
 
 
 def _check(args) -> int:
-
-    scene = _load(args)
+    plan = _load(args)
+    scene = plan.scene
     print(scene_json(scene))
-    cost = estimate(scene, ranks=max(args.ranks, 1))
+    cost = estimate(plan, ranks=max(args.ranks, 1))
     print(cost.describe(available_memory()), file=sys.stderr)
     if cost.nothing_to_compute:
         print(NOTHING_TO_COMPUTE, file=sys.stderr)
     if scene.time is not None:
-        _print_brownian_settings(scene)
+        _print_brownian_settings(plan)
     if scene.time is not None and scene.environment.temperature > 0:
         # The references the run will be compared with (builds the FE chain: dolfinx).
         import dolfinx_solver  # noqa: F401  (must precede dolfinx)
@@ -218,8 +222,8 @@ def _check(args) -> int:
         from fenics_filament.analysis.references import thermal_reference, unresolved_modes
 
         try:
-            reference = thermal_reference(scene)
-            unresolved = unresolved_modes(scene, reference if scene.potential is None else None)
+            reference = thermal_reference(plan)
+            unresolved = unresolved_modes(plan, reference if scene.potential is None else None)
         except Exception as exc:  # noqa: BLE001  (a reference never fails a check)
             print(f"theory: no reference ({exc!r})", file=sys.stderr)
         else:
@@ -227,12 +231,10 @@ def _check(args) -> int:
     return EXIT_OK
 
 
-def _print_brownian_settings(scene) -> None:
+def _print_brownian_settings(plan) -> None:
     """What a Brownian run resolves from its scene: the Newton step test and the field method."""
-    from fenics_filament.io.scene import brownian_solver
-    from fenics_filament.potentials import brownian_evaluation
-
-    xtol = brownian_solver(scene).xtol
+    scene = plan.scene
+    xtol = plan.newton.xtol
     how = (
         f" = solver.xtol_thermal {scene.solver.xtol_thermal} × the rms thermal tangent turn"
         if xtol > scene.solver.xtol
@@ -240,7 +242,7 @@ def _print_brownian_settings(scene) -> None:
     )
     print(f"run: newton.xtol = {xtol:.2e}{how}", file=sys.stderr)
     if scene.potential is not None:
-        resolved = brownian_evaluation(scene.potential).evaluation
+        resolved = plan.potential.evaluation
         print(
             f"run: potential_evaluation = {resolved} (potential.evaluation = "
             f'"{scene.potential.evaluation}")',
@@ -248,7 +250,7 @@ def _print_brownian_settings(scene) -> None:
         )
 
 
-def _memory_guard(scene, comm) -> None:
+def _memory_guard(plan, comm) -> None:
     """Refuse (every rank alike) a scene whose estimate exceeds this node's free memory."""
     from mpi4py import MPI
 
@@ -258,7 +260,7 @@ def _memory_guard(scene, comm) -> None:
         node.Free()
     except Exception:  # noqa: BLE001  (an MPI without shared-memory split: assume one node)
         ranks_here = comm.size
-    problem = memory_problem(estimate(scene, ranks=comm.size), ranks_here, available_memory())
+    problem = memory_problem(estimate(plan, ranks=comm.size), ranks_here, available_memory())
     problems = comm.allgather(problem)
     first = next((p for p in problems if p), None)
     if first:
@@ -266,18 +268,18 @@ def _memory_guard(scene, comm) -> None:
 
 
 def _run(args) -> int:
-    scene = _load(args)
+    plan = _load(args)  # resolved once: the guard, the task and the run take the plan
     import dolfinx_solver  # noqa: F401  (must precede dolfinx)
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD
-    _memory_guard(scene, comm)  # before any dolfinx object is built
+    _memory_guard(plan, comm)  # before any dolfinx object is built
 
     from fenics_filament.ensemble.runner import parse_systems, run_scene
     from fenics_filament.ensemble.tasks import task_for
 
     show = args.progress if args.progress is not None else sys.stderr.isatty()
-    task = task_for(scene, args.out)
+    task = task_for(plan, args.out)
     chosen = parse_systems(args.systems, task.systems)
     total = sum(task.units(k) for k in chosen)
     unit = {"brownian": "step", "equilibrium": "proposal"}.get(task.mode, "system")
@@ -290,7 +292,7 @@ def _run(args) -> int:
     try:
         with StopFlag() as stop:
             summary = run_scene(
-                scene,
+                plan,
                 args.out,
                 comm,
                 resume=args.resume,

@@ -37,8 +37,9 @@ so, per rank:
   after 3 min —, 80 002 nodes); the
   gridded evaluations hold the sampled grid (`BYTES_PER_GRID_POINT`
   per point of ``potential.grid_intervals()``, over the period), ``hermite_table``
-  its table (``patches.table_bytes``); ``auto`` is resolved as the run resolves it
-  (``direct`` in static solves, ``potentials.brownian_evaluation`` in Brownian runs);
+  its table (``patches.table_bytes``); ``auto`` is the run plan's
+  (``plan.resolved_potential``: ``direct`` in static solves, the table search in
+  Brownian runs);
 - **the thermal reference** (``analysis.references.thermal_reference``, run
   once after the last step on rank 0 for every Brownian scene at T > 0 whose
   supports fix the rigid motions): sparse, banded solves for the linearised
@@ -73,7 +74,8 @@ from pathlib import Path
 
 from fenics_filament.io.console import nothing_to_compute
 from fenics_filament.io.scene import fixes_rigid_motion
-from fenics_filament.potentials import brownian_evaluation, sample_field
+from fenics_filament.plan import as_plan
+from fenics_filament.potentials import sample_field
 from fenics_filament.potentials.patches import table_bytes
 from fenics_filament.theory.thermal import MAX_CHAIN_DOFS
 
@@ -169,17 +171,6 @@ def _needs_reference(scene) -> bool:
     )
 
 
-def _evaluation(scene) -> str | None:
-    """The evaluation the run will use: ``auto`` resolved as the tasks resolve it."""
-    p = scene.potential
-    if p is None:
-        return None
-    if p.evaluation != "auto":
-        return p.evaluation
-    dynamic = scene.time is not None or scene.sampling is not None
-    return brownian_evaluation(p).evaluation if dynamic else "direct"
-
-
 def _potential_bytes(scene, evaluation: str | None) -> float:
     p = scene.potential
     if p is None:
@@ -197,8 +188,13 @@ def _potential_bytes(scene, evaluation: str | None) -> float:
     return float(BYTES_PER_GRID_POINT * periods * (nx + 1) * (ny + 1))
 
 
-def estimate(scene, ranks: int = 1) -> Estimate:
-    """The rough cost of ``scene`` on ``ranks`` ranks (pure; model in the module doc)."""
+def estimate(plan, ranks: int = 1) -> Estimate:
+    """The rough cost of a run plan (or a scene, resolved here) on ``ranks`` ranks.
+
+    Pure (model in the module doc); the potential's evaluation is the plan's.
+    """
+    plan = as_plan(plan)
+    scene = plan.scene
     f = scene.filament
     elements = f.elements * f.count
     sampling = scene.sampling
@@ -210,7 +206,7 @@ def estimate(scene, ranks: int = 1) -> Estimate:
         mode, systems, steps = "athermal", scene.ensemble.systems, 0
     else:
         mode, systems, steps = "static", 1, 0
-    evaluation = _evaluation(scene)
+    evaluation = None if plan.potential is None else plan.potential.evaluation
     parts = {
         "start-up": float(BASE_BYTES[mode]),
         "system": float(BYTES_PER_ELEMENT * elements),

@@ -21,9 +21,9 @@ import numpy as np
 import pytest
 
 from fenics_filament.analysis.statistics import mean_and_error
+from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper
 
 Z = 4.0
 
@@ -36,13 +36,11 @@ def test_free_rod_diffusion(scheme):
             # E ×1000: persistence length ~14 mm, a rigid rod on these scales.
             "filament": {"length": L, "elements": n, "youngs_modulus": 1.3e13},
             "supports": {"left": {"type": "free"}, "right": {"type": "free"}},
-            "time": {"dt": dt, "steps": steps},
+            "time": {"dt": dt, "steps": steps, "scheme": scheme},
         }
     )
     system = FilamentSystem(scene.filament, scene.supports)
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, dt, scene.solver, seed=seed, scheme=scheme
-    )
+    stepper = brownian_stepper(scene, solver=scene.solver, seed=seed, system=system)
     zeta_par, zeta_perp, zeta_rot = stepper.zeta
     kT, h = stepper.kT, L / n
     V, _ = system.W.sub(0).collapse()

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from fenics_filament.analysis.statistics import mean_and_error
+from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import excess_length_hessian, sine_mode_functionals
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper
 from fenics_filament.physics.static import solve_static
 from fenics_filament.theory import thermal
 
@@ -32,16 +32,14 @@ def _run(dt, steps, elements=16, length=2.0, seed=3, modes=(1, 2, 3), scheme="im
                 "left": {"type": "pinned"},
                 "right": {"type": "roller", "force": [TAU, 0]},
             },
-            "time": {"dt": dt, "steps": steps},
+            "time": {"dt": dt, "steps": steps, "scheme": scheme},
         }
     )
     system = FilamentSystem(scene.filament, scene.supports)
     solve_static(system, scene.solver)
     static = system.w.x.array.copy()
     dl_static = system.excess_length()[0]
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, dt, scene.solver, seed=seed, scheme=scheme
-    )
+    stepper = brownian_stepper(scene, solver=scene.solver, seed=seed, system=system)
     K, C, free = stepper.linearisation()
     G = excess_length_hessian(system, free)
     A = sine_mode_functionals(system, free, modes)

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from fenics_filament.analysis.statistics import mean_and_error
+from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import excess_length_hessian, sine_mode_functionals
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper
 from fenics_filament.physics.static import solve_static
 from fenics_filament.theory import thermal
 
@@ -39,9 +39,7 @@ def _chain(elements=20, length=4.0, dt=0.01, scheme="midpoint", seed=3):
     )
     system = FilamentSystem(scene.filament, scene.supports)
     solve_static(system, scene.solver)
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, dt, scene.solver, seed=seed, scheme=scheme
-    )
+    stepper = brownian_stepper(scene, solver=scene.solver, seed=seed, system=system)
     return scene, system, stepper
 
 

@@ -12,7 +12,7 @@ from fenics_filament.analysis.references import thermal_reference
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper, StepStatistics
+from fenics_filament.physics.overdamped import StepStatistics
 
 
 def _scene(left, right, force=0.0, steps=10, systems=1, elements=8):
@@ -37,7 +37,7 @@ def _euler_load(scene):
 def test_linearisation_without_boundary_conditions_frees_every_dof():
     scene = _scene("free", "free")
     system = FilamentSystem(scene.filament, scene.supports)
-    stepper = OverdampedStepper(system, scene.environment, scene.drag, 0.002, scene.solver)
+    stepper = tasks.brownian_stepper(scene, solver=scene.solver, system=system)
     K, C, free = stepper.linearisation()
     assert np.array_equal(free, np.arange(stepper.size))
     assert K.shape == C.shape == (stepper.size, stepper.size)

@@ -1,13 +1,15 @@
 """T = 0 relaxation to the static equilibrium; recovery of a failed step by substeps."""
 
+import dataclasses
+
 import dolfinx_solver  # noqa: F401
 
 import numpy as np
 import pytest
 
+from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping
-from fenics_filament.physics.overdamped import OverdampedStepper
 from fenics_filament.physics.static import solve_static
 
 
@@ -35,14 +37,19 @@ def _scene(
     )
 
 
+def _stepper(scene, system, scheme, dt, **options):
+    """The run's builder, on ``system`` as it is, at ``scheme`` and ``dt``."""
+    time = dataclasses.replace(scene.time, scheme=scheme, dt=dt)
+    scene = dataclasses.replace(scene, time=time)
+    return brownian_stepper(scene, solver=scene.solver, system=system, **options)
+
+
 def test_zero_temperature_relaxes_to_static_equilibrium():
     scene = _scene(0.0)
     reference = FilamentSystem(scene.filament, scene.supports)
     solve_static(reference, scene.solver)
     system = FilamentSystem(scene.filament, scene.supports)
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, scene.time.dt, scene.solver, scheme="implicit_euler"
-    )
+    stepper = _stepper(scene, system, "implicit_euler", scene.time.dt)
     assert stepper.thermal is None  # nothing thermal is built at T = 0
     # Slowest mode: λ1 ≈ (κ z1⁴ + τ z1²)/ζ⊥ ≈ 220/s; 200 steps of 2 ms ≈ e^-90.
     for k in range(200):
@@ -74,9 +81,7 @@ def test_failed_step_recovers_by_substeps(scheme):
         runs = []
         for _ in range(2):
             system = FilamentSystem(scene.filament, scene.supports)
-            stepper = OverdampedStepper(
-                system, scene.environment, scene.drag, dt, scene.solver, seed=1, scheme=scheme
-            )
+            stepper = _stepper(scene, system, scheme, dt, seed=1)
             for k in range(5):
                 stepper.step(k)
             runs.append(system.w.x.array.copy())
@@ -116,10 +121,7 @@ def test_rotation_limit_runs_a_filament_at_100_times_room_temperature():
         )
         system = FilamentSystem(scene.filament, scene.supports)
         solve_static(system, scene.solver)
-        stepper = OverdampedStepper(
-            system, scene.environment, scene.drag, 0.01, scene.solver, seed=0,
-            scheme="implicit_euler",
-        )  # fmt: skip
+        stepper = _stepper(scene, system, "implicit_euler", 0.01, seed=0)
         try:
             for k in range(300):
                 stepper.step(k)
@@ -171,9 +173,7 @@ def test_zero_temperature_in_a_potential_relaxes_to_the_athermal_equilibrium(sch
     CoupledStaticSolver(reference, field, scene.solver).solve(field)
     system = FilamentSystem(scene.filament, scene.supports)
     coupling = PotentialCoupling(system, field)
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, dt, scene.solver, coupling=coupling, scheme=scheme
-    )
+    stepper = _stepper(scene, system, scheme, dt, coupling=coupling)
     for k in range(steps):
         stepper.step(k)
     scale = np.max(np.abs(reference.w.x.array[stepper.uy]))

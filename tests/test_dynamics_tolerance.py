@@ -16,10 +16,11 @@ import numpy as np
 import pytest
 
 from fenics_filament.analysis.statistics import mean_and_error
+from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import brownian_solver, scene_from_mapping, tangent_step
-from fenics_filament.physics.overdamped import OverdampedStepper
+from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.static import solve_static
+from fenics_filament.plan import brownian_solver, tangent_step
 
 STEPS = 300
 
@@ -46,9 +47,7 @@ def _run(scene, start=None):
         solve_static(system, scene.solver)
     else:
         system.w.x.array[:] = start
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, scene.time.dt, brownian_solver(scene), seed=4
-    )
+    stepper = brownian_stepper(scene, seed=4, system=system)  # the run's Newton settings
     series = np.empty((STEPS, scene.filament.count))
     for k in range(STEPS):
         stepper.step(k)
@@ -99,7 +98,7 @@ def test_natural_ordering_lu_has_no_fill_in():
     system = FilamentSystem(scene.filament, scene.supports)
     solve_static(system, scene.solver)
     snes = dataclasses.replace(scene.solver, backend="snes")
-    stepper = OverdampedStepper(system, scene.environment, scene.drag, scene.time.dt, snes, seed=4)
+    stepper = brownian_stepper(scene, solver=snes, seed=4, system=system)
     stepper.step(0)
     snes = stepper.problem.solver
     matrix = snes.getJacobian()[0].getInfo()["nz_used"]

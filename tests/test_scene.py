@@ -211,16 +211,16 @@ def test_exact_scheme_refuses_a_step_newton_cannot_follow(scheme):
     per step of 0.01 s (measured: Newton fails from 1.1 rad on): refused before the
     run, naming time.dt, the advised Δt and the other scheme; the advised Δt passes,
     and implicit Euler (which damps these modes) is not refused."""
-    from fenics_filament.io.scene import ADVISED_TANGENT_STEP, tangent_step
+    from fenics_filament.plan import ADVISED_TANGENT_STEP, resolve, tangent_step
 
     with pytest.raises(SceneError) as info:
-        scene_from_mapping(_hot(scheme))
+        resolve(scene_from_mapping(_hot(scheme)))
     message = str(info.value)
     assert message.startswith("time.dt:") and 'time.scheme = "implicit_euler"' in message
     advised = float(re.search(r"lower time.dt to ≤ ([0-9.e+-]+) s", message).group(1))
     assert 1e-6 < advised < 1e-3
-    scene = scene_from_mapping(_hot(scheme, dt=advised))
+    scene = resolve(scene_from_mapping(_hot(scheme, dt=advised))).scene
     assert tangent_step(scene) == pytest.approx(ADVISED_TANGENT_STEP, rel=0.05)
-    scene_from_mapping(_hot("implicit_euler"))
+    resolve(scene_from_mapping(_hot("implicit_euler")))
     room = dict(_hot(scheme), environment={"temperature": 293.0})
     assert tangent_step(scene_from_mapping(room)) < 0.2  # the paper's filament: far inside

@@ -24,6 +24,7 @@ from fenics_filament.io.scene import Scene, fixes_rigid_motion
 from fenics_filament.physics.athermal import THEORY_MODES
 from fenics_filament.physics.overdamped import OverdampedStepper
 from fenics_filament.physics.static import solve_static
+from fenics_filament.plan import as_plan
 from fenics_filament.potentials import sample_field
 from fenics_filament.theory import ensemble as theory_ensemble
 from fenics_filament.theory import strong_tension, thermal
@@ -48,16 +49,19 @@ FROZEN_MODE_METRIC_EFFECT = (
 )
 
 
-def thermal_reference(scene) -> dict | None:
-    r"""The analytic ⟨ΔL⟩ a V0 = 0 Brownian run of ``scene`` should reproduce.
+def thermal_reference(plan) -> dict | None:
+    r"""The analytic ⟨ΔL⟩ a V0 = 0 Brownian run of ``plan`` should reproduce.
+
+    ``plan``: the run's `fenics_filament.plan.RunPlan` (or a scene, resolved here);
+    its scheme, Δt, drag and k_BT are the run's.
 
     For filaments with no potential, linearised about their static
     equilibrium (end loads only): ⟨ΔL⟩ per filament from
 
     - ``chain_scheme``: the exact stationary mean of the scheme that runs
-      (``scene.time.scheme``) on the FE chain the stepper assembles — what the
-      run must match within its error bar: ``chain_gibbs`` for
-      ``implicit_euler_gibbs`` and ``midpoint`` (docs/dynamics.md, Eqs. (D13),
+      (``plan.scheme``, its `chain_reference`) on the FE chain the stepper
+      assembles — what the run must match within its error bar: ``chain_gibbs``
+      for ``implicit_euler_gibbs`` and ``midpoint`` (docs/dynamics.md, Eqs. (D13),
       (D15)), ``chain_implicit_euler`` for ``implicit_euler``;
     - ``chain_implicit_euler``: the exact stationary mean of implicit Euler at
       the scene's Δt for that chain
@@ -81,6 +85,8 @@ def thermal_reference(scene) -> dict | None:
     400 elements, 14 s at 4000); beyond ``theory.thermal.MAX_CHAIN_DOFS`` dofs
     the reference is skipped with a note.
     """
+    plan = as_plan(plan)
+    scene = plan.scene
     if scene.potential is not None or scene.environment.temperature == 0 or scene.is_static:
         return None
     left, right = scene.supports.left, scene.supports.right
@@ -93,11 +99,8 @@ def thermal_reference(scene) -> dict | None:
     system = FilamentSystem(single, scene.supports)
     solve_static(system, scene.solver)
     static = float(system.excess_length()[0])
-    dt = scene.time.dt
-    scheme = scene.time.scheme
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, dt, scene.solver, scheme=scheme, name="reference"
-    )
+    scheme, kT = plan.scheme, plan.kT
+    stepper = OverdampedStepper(system, scheme, plan.drag, kT, scene.solver, name="reference")
     if stepper.size > thermal.MAX_CHAIN_DOFS:
         return {
             "note": f"no reference: {stepper.size} dofs per filament exceed "
@@ -107,32 +110,32 @@ def thermal_reference(scene) -> dict | None:
     K, C, free = stepper.linearisation(sparse=True)
     G = excess_length_hessian(system, free, sparse=True)
     try:
-        gibbs = static + thermal.chain_gibbs_mean_quadratic_sparse(K, G, stepper.kT)
+        gibbs = static + thermal.chain_gibbs_mean_quadratic_sparse(K, G, kT)
     except np.linalg.LinAlgError:
         return {
             "note": "no reference: the stiffness linearised about the static state is not "
             "positive definite (compressed beyond buckling?)",
             "static": static,
         }
-    euler = static + thermal.implicit_euler_mean_quadratic_sparse(K, C, G, stepper.kT, dt)
+    euler = static + thermal.implicit_euler_mean_quadratic_sparse(K, C, G, kT, scheme.dt)
+    values = {"chain_gibbs": gibbs, "chain_implicit_euler": euler}
     out = {
-        "scheme": scheme,
+        "scheme": scheme.name,
         "static": static,
         # The exact stationary mean of the scheme that ran: what the run must match.
-        "chain_scheme": euler if scheme == "implicit_euler" else gibbs,
-        "chain_gibbs": gibbs,
-        "chain_implicit_euler": euler,
+        "chain_scheme": values[scheme.reference_name],
+        **values,
         "note": "per filament, V0 = 0, linearised about the static state; chain_scheme: the "
         "exact stationary mean of the time scheme run (implicit_euler_gibbs and midpoint: "
         "the chain's Gibbs value, docs/dynamics.md Eqs. (D13), (D15); implicit_euler: its "
         "finite-dt mean)",
     }
-    if scheme == "implicit_euler_gibbs":
+    if scheme.name == "implicit_euler_gibbs":
         out["known_bias"] = FROZEN_MODE_METRIC_EFFECT
     tau = scene.end_tension
     if left.type == "pinned" and tau is not None and tau > 0:
         out["continuum"] = static + thermal.thermal_excess_length(
-            scene.filament.length, scene.filament.bending_stiffness, tau, stepper.kT
+            scene.filament.length, scene.filament.bending_stiffness, tau, kT
         )
     return out
 
@@ -189,7 +192,7 @@ def athermal_reference(scene: Scene) -> dict:
     return out
 
 
-def unresolved_modes(scene: Scene, reference: dict | None = None) -> dict | None:
+def unresolved_modes(plan, reference: dict | None = None) -> dict | None:
     r"""The equilibrium ⟨ΔL⟩ of the modes the mesh does not carry, and when it may be added.
 
     The chain's Gibbs ⟨ΔL⟩ falls short of the continuum because a mesh of N
@@ -203,13 +206,16 @@ def unresolved_modes(scene: Scene, reference: dict | None = None) -> dict | None
     with k the largest |∂²V/∂y²| of realisation 0 at the filaments' nodes
     (must be ≪ 1). None when no continuum reference exists (T = 0, no
     pinned–roller under tension). ``reference``: the `thermal_reference`
-    of ``scene`` without its potential, if already computed.
+    of the run without its potential, if already computed. ``plan``: the run's
+    `fenics_filament.plan.RunPlan` (or a scene, resolved here).
     """
+    plan = as_plan(plan)
+    scene = plan.scene
     if scene.is_static or scene.environment.temperature == 0:
         return None
     ref = reference
     if ref is None:
-        ref = thermal_reference(dataclasses.replace(scene, potential=None))
+        ref = thermal_reference(plan.without_potential())
     if ref is None or "continuum" not in ref or "chain_gibbs" not in ref:
         return None
     f = scene.filament

@@ -34,6 +34,7 @@ from fenics_filament.ensemble.runner import write_summary
 from fenics_filament.ensemble.tasks import task_for
 from fenics_filament.errors import SceneError
 from fenics_filament.io.scene import Scene, load_scene, scene_from_mapping
+from fenics_filament.plan import resolve
 
 _SYSTEM_FILE = re.compile(r"system_(\d{4,})\.json$")
 
@@ -118,7 +119,8 @@ def merge(dirs, out, overwrite: bool = False, scene_file=None) -> dict:
         raise SceneError(
             "merge", "the scene does not match the one that wrote the systems (fingerprint)"
         )
-    task = task_for(scene, out)
+    plan = resolve(scene)
+    task = task_for(plan, out)
     missing = sorted(set(range(task.systems)) - found.keys())
     if missing:
         raise SceneError(
@@ -140,7 +142,7 @@ def merge(dirs, out, overwrite: bool = False, scene_file=None) -> dict:
     except OSError as exc:
         raise SceneError("--out", f"cannot write to {out}: {exc.strerror}") from None
     results = [store.without_bookkeeping(found[s][1]) for s in sorted(found)]
-    summary = {"scene": recorded, **task.summarise(results)}
+    summary = {"scene": recorded, "resolved": plan.to_dict(), **task.summarise(results)}
     notes = {}
     for _, s in summaries:
         notes.update({k: v for k, v in (s.get("notes") or {}).items() if k != "figures"})

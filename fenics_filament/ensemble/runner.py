@@ -42,6 +42,7 @@ from fenics_filament.io.output import gather_systems, write_json
 from fenics_filament.io.plots import write_run_figures
 from fenics_filament.io.scene import Scene
 from fenics_filament.physics.overdamped import StepFailure
+from fenics_filament.plan import RunPlan, as_plan
 
 #: Environment variable: at most this many time steps per rank and invocation (test hook).
 MAX_STEPS_ENV = "FENICS_FILAMENT_MAX_STEPS"
@@ -251,7 +252,7 @@ def _remove_if_empty(folder: Path) -> None:
 
 
 def run_scene(
-    scene: Scene,
+    scene: Scene | RunPlan,
     out,
     comm=MPI.COMM_WORLD,
     resume: bool = False,
@@ -262,6 +263,10 @@ def run_scene(
     notify=_ignore,
 ) -> dict | None:
     """Run ``scene`` into ``out``; the summary on rank 0 (None elsewhere).
+
+    ``scene``: the run's `RunPlan` (``fenics-filament run`` resolves it once), or
+    a scene, resolved here (`fenics_filament.plan.resolve`). The summary holds the
+    scene (``"scene"``) and what the run resolved from it (``"resolved"``).
 
     ``systems``: a slice ``"A:B"`` of the ensemble (default all); ``stop()``
     returns the reason to stop (e.g. a signal's name) or None, polled between
@@ -276,7 +281,9 @@ def run_scene(
     """
     out = Path(out)
     start = time.perf_counter()
-    task = task_for(scene, out)
+    plan = as_plan(scene)
+    scene = plan.scene
+    task = task_for(plan, out)
     chosen = parse_systems(systems, task.systems)
     error = None
     if comm.rank == 0:
@@ -358,7 +365,7 @@ def run_scene(
         return None
     (out / "incomplete.json").unlink(missing_ok=True)
     _remove_if_empty(out / "checkpoint")
-    summary = {"scene": scene.to_dict(), **task.summarise(gathered)}
+    summary = {"scene": scene.to_dict(), "resolved": plan.to_dict(), **task.summarise(gathered)}
     if len(chosen) != task.systems:
         summary["slice"] = [chosen.start, chosen.stop]
     if notes:

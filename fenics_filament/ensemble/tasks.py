@@ -37,7 +37,7 @@ from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.system import FilamentSystem, filament_results
 from fenics_filament.io.field_output import write_field_outputs
 from fenics_filament.io.output import BeamWriter
-from fenics_filament.io.scene import Scene, Solver, brownian_solver
+from fenics_filament.io.scene import Scene, Solver
 from fenics_filament.physics.athermal import (
     CoupledStaticSolver,
     linear_response_excess_lengths,
@@ -46,24 +46,28 @@ from fenics_filament.physics.athermal import (
 from fenics_filament.physics.overdamped import OverdampedStepper, StepFailure, StepStatistics
 from fenics_filament.physics.static import solve_static
 from fenics_filament.physics.trajectory import Trajectory
-from fenics_filament.potentials import brownian_evaluation, sample_field
+from fenics_filament.plan import RunPlan, as_plan, resolve
+from fenics_filament.potentials import brownian_evaluation, sample_field  # noqa: F401
 
 
 class Interrupted(Exception):
     """The run was asked to stop (signal or step budget) after a checkpoint."""
 
 
-def task_for(scene: Scene, out):
-    """The task a scene asks for."""
+def task_for(plan: RunPlan | Scene, out):
+    """The task a run plan (or a scene, resolved here) asks for."""
+    plan = as_plan(plan)
+    scene = plan.scene
     if scene.sampling is not None:
         from fenics_filament.ensemble.equilibrium import EquilibriumTask  # imports this module
 
-        return EquilibriumTask(scene, out)
+        # The potential's evaluation is the plan's: resolved once, not searched again.
+        return EquilibriumTask(plan.scene_for_run(), out)
     if scene.is_static and scene.potential is None:
         return StaticTask(scene, out)
     if scene.is_static:
         return AthermalTask(scene, out)
-    return BrownianTask(scene, out)
+    return BrownianTask(plan, out)
 
 
 # ---------------------------------------------------------------- static
@@ -180,34 +184,48 @@ TIMESERIES_UNITS = {"excess_length": "um", "time": "s"}
 
 
 def brownian_stepper(
-    scene: Scene, potential=None, solver=None, seed: int | None = None, **options
+    plan: RunPlan | Scene,
+    potential=None,
+    solver=None,
+    seed: int | None = None,
+    system: FilamentSystem | None = None,
+    coupling: PotentialCoupling | None = None,
+    **options,
 ) -> OverdampedStepper:
-    """The stepper of a Brownian run of ``scene``, built as `BrownianTask` builds it.
+    """The stepper of a Brownian run, built as `BrownianTask` builds it: the one builder.
 
-    Its system (``stepper.system``) at the static equilibrium of the end loads; the
-    run's Newton settings (`io.scene.brownian_solver`) unless ``solver``; the
-    ensemble's seed unless ``seed``; the scene's noise sign, substep depth and
-    scheme; with ``potential`` (parameters with ``evaluation`` resolved) a coupling
-    to its realisation 0 (``stepper.coupling``). ``options``: further
-    `OverdampedStepper` keywords (e.g. ``fixman``). Benchmarks and tests
-    build their steppers here, so that they step what a run steps.
+    ``plan``: the run's `RunPlan`, or a scene (resolved here without its
+    potential, or with ``potential``). Its system (``stepper.system``) at the
+    static equilibrium of the end loads; the plan's scheme (and Δt), drag, k_BT
+    and Newton settings (``plan.newton``) unless ``solver``; the ensemble's seed
+    unless ``seed``; the scene's noise sign and substep depth; with the plan's
+    potential (``evaluation`` resolved) a coupling to its realisation 0
+    (``stepper.coupling``). ``system``: step this system from its current state
+    instead (no static solve); ``coupling``: this coupling instead of realisation
+    0's. ``options``: further `OverdampedStepper` keywords (e.g. ``fixman``,
+    ``name``). Benchmarks and tests build their steppers here, so that they step
+    what a run steps.
     """
-    system = FilamentSystem(scene.filament, scene.supports)
-    solve_static(system, scene.solver, name="brownian_start")
-    coupling = None
-    if potential is not None:
-        coupling = PotentialCoupling(system, sample_field(potential, 0))
+    if not isinstance(plan, RunPlan):
+        plan = resolve(dataclasses.replace(plan, potential=potential))
+    elif potential is not None:
+        raise ValueError("brownian_stepper: a plan carries its potential (potential=None)")
+    scene = plan.scene
+    if system is None:
+        system = FilamentSystem(scene.filament, scene.supports)
+        solve_static(system, scene.solver, name="brownian_start")
+    if coupling is None and plan.potential is not None:
+        coupling = PotentialCoupling(system, sample_field(plan.potential, 0))
     return OverdampedStepper(
         system,
-        scene.environment,
-        scene.drag,
-        scene.time.dt,
-        brownian_solver(scene) if solver is None else solver,
+        plan.scheme,
+        plan.drag,
+        plan.kT,
+        plan.newton if solver is None else solver,
         coupling=coupling,
         seed=scene.ensemble.seed if seed is None else seed,
         noise_sign=scene.ensemble.noise_sign,
         max_depth=scene.solver.max_substep_depth,
-        scheme=scene.time.scheme,
         **options,
     )
 
@@ -245,8 +263,9 @@ class BrownianTask:
 
     mode = "brownian"
 
-    def __init__(self, scene: Scene, out):
-        self.scene, self.out = scene, out
+    def __init__(self, plan: RunPlan, out):
+        scene = plan.scene
+        self.plan, self.scene, self.out = plan, scene, out
         e = scene.ensemble
         #: Systems with a trajectory; k >= this are athermal controls only.
         self.trajectories = e.systems
@@ -259,16 +278,14 @@ class BrownianTask:
             if scene.potential is not None
             else None
         )
-        #: The scene's potential, ``evaluation = "auto"`` resolved (``brownian_evaluation``).
-        self.potential = (
-            brownian_evaluation(scene.potential) if scene.potential is not None else None
-        )
+        #: The scene's potential, ``evaluation = "auto"`` resolved (the plan's).
+        self.potential = plan.potential
 
     def units(self, k: int) -> int:
         return self.scene.time.steps if k < self.trajectories else 1
 
     def _build(self):
-        self._stepper = brownian_stepper(self.scene, self.potential)
+        self._stepper = brownian_stepper(self.plan)
         self.start = self._stepper.system.w.x.array.copy()
         self.coupling = self._stepper.coupling
 
@@ -414,7 +431,7 @@ class BrownianTask:
         summary = combine_brownian(results, self.scene)
         if self.scene.ensemble.control_variate != "none":
             summary["control_variate"] = control_variate_summary(results, controls_only, self.scene)
-        summary["newton"]["xtol"] = brownian_solver(self.scene).xtol
+        summary["newton"]["xtol"] = self.plan.newton.xtol
         for key in ("backend", "backend_note"):  # the Newton backend used, and why not compiled
             values = sorted({r["newton"][key] for r in results if key in r["newton"]})
             if values:
@@ -422,7 +439,7 @@ class BrownianTask:
         if self.potential is not None:
             summary["potential_evaluation"] = self.potential.evaluation
         try:  # after the whole run: a failing reference must never cost the summary
-            reference = thermal_reference(self.scene)
+            reference = thermal_reference(self.plan)
         except Exception as exc:  # noqa: BLE001
             reference = {"error": f"thermal_reference failed: {exc!r}"}
         if reference is not None and "chain_scheme" in reference:
@@ -439,7 +456,7 @@ class BrownianTask:
             summary["theory"] = reference
         try:
             unresolved = unresolved_modes(
-                self.scene, reference if self.scene.potential is None else None
+                self.plan, reference if self.scene.potential is None else None
             )
         except Exception as exc:  # noqa: BLE001
             unresolved = {"error": f"unresolved_modes failed: {exc!r}"}

@@ -41,6 +41,7 @@ from fenics_filament.fe.newton import RotationLimit, nonlinear_problem
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.forms import overdamped
 from fenics_filament.io.scene import Solver
+from fenics_filament.schemes import TimeScheme
 
 # -- the tangent choice --------------------------------------------------------
 
@@ -126,11 +127,10 @@ class OverdampedProblem:
 def overdamped_problem(
     system: FilamentSystem,
     zeta: tuple[float, float, float],
-    dt: float,
+    scheme: TimeScheme,
     params: Solver,
     thermal: bool,
     coupling: PotentialCoupling | None = None,
-    scheme: str = "implicit_euler_gibbs",
     name: str = "overdamped",
 ) -> OverdampedProblem:
     r"""One time step of the overdamped beam, docs/dynamics.md Eqs. (D1), (D11).
@@ -165,7 +165,7 @@ def overdamped_problem(
         return fem.Constant(msh, default_scalar_type(value))
 
     zeta_parallel, zeta_perpendicular, zeta_rotational = map(constant, zeta)
-    dt_c = constant(dt)
+    dt_c = constant(scheme.dt)  # the (sub)step solved: the stepper sets it per solve
     w_n = fem.Function(W, name="previous_state")
     w_n.x.array[:] = system.w.x.array
     u, theta = system.split()
@@ -176,7 +176,7 @@ def overdamped_problem(
         u, theta, u_n, theta_n, v, eta, dt_c, zeta_parallel, zeta_perpendicular,
         zeta_rotational, dx,
     )  # fmt: skip
-    midpoint = scheme == "midpoint"
+    midpoint = scheme.name == "midpoint"
     if midpoint:
         internal = overdamped.split_midpoint_internal_work(
             u, theta, u_n, theta_n, v, eta, system.t0, system.EA, system.GAs, system.EI,
@@ -197,7 +197,7 @@ def overdamped_problem(
     if thermal:
         load = fem.Function(W, name="thermal_load")
         step_residual = step_residual - noise_scale * overdamped.thermal_work(load, v, eta, dx)
-        if scheme == "implicit_euler_gibbs":
+        if scheme.name == "implicit_euler_gibbs":
             S = fem.functionspace(msh, ("DG", 0))
             stiffness = (
                 fem.Function(S, name="thermal_moment"),

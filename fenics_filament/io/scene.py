@@ -4,7 +4,10 @@ A scene is a TOML file (format documented in docs/scene.md).
 `load_scene` reads one, `scene_from_mapping` validates a parsed
 table. Every problem (an unknown key, a wrong type, a non-physical value) is
 reported as a `SceneError` whose message
-starts with the dotted key, before anything is built or run.
+starts with the dotted key, before anything is built or run. This module holds
+the value and its parsing only: what a run resolves from it (Δt's scheme, the
+Newton settings, the drag, the potential's evaluation, the step-size guard) is
+`fenics_filament.plan.resolve`.
 
 Defaults are the paper's filament (docs/conventions.md, "The filament").
 """
@@ -19,7 +22,6 @@ from pathlib import Path
 from fenics_filament import validation as validate
 from fenics_filament.errors import SceneError
 from fenics_filament.potentials.parameters import PotentialParameters
-from fenics_filament.theory.thermal import tangent_angle_step_rms
 from fenics_filament.units import thermal_energy
 
 SUPPORT_TYPES = ("clamped", "pinned", "roller", "free")
@@ -540,70 +542,6 @@ def _check_free_translations(scene: Scene) -> None:
             )
 
 
-#: Exact schemes: the largest rms tangent-angle change per step (rad,
-#: `tangent_step` below) they are run at. Measured (docs/stress.md): Newton
-#: follows steps of 0.85 rad (1 µm filament at 100× room temperature, Δt = 10⁻⁴ s)
-#: and fails at 1.1 rad (Δt = 10⁻² s), with the rotation limit of every Newton step.
-MAX_TANGENT_STEP = 1.0
-#: What the guard's advice aims at (rad per step).
-ADVISED_TANGENT_STEP = 0.7
-
-
-def tangent_step(scene: Scene, dt: float | None = None) -> float:
-    """rms tangent-angle change per step of the exact dynamics (``theory.thermal``).
-
-    The linearised pinned filament's sine modes, the scene's κ, drag ζ⊥,
-    temperature and end tension (0 unless the right end is a roller), one
-    mode per element.
-    """
-    f = scene.filament
-    tension = scene.end_tension or 0.0
-    zeta_perp = drag_coefficients(scene.drag, scene.environment, f)[1]
-    return tangent_angle_step_rms(
-        f.length, f.bending_stiffness, tension, thermal_energy(scene.environment.temperature),
-        zeta_perp, scene.time.dt if dt is None else dt, f.elements,
-    )  # fmt: skip
-
-
-def brownian_solver(scene: Scene) -> Solver:
-    """The Newton settings a Brownian run of ``scene`` uses: ``solver`` with the thermal step test.
-
-    ``solver.xtol`` is raised to ``solver.xtol_thermal`` × `tangent_step` (the
-    rms thermal turn of the tangent per step) at T > 0: Newton stops once its step
-    is that small a fraction of the motion the noise makes, an error of the order
-    of its square (the iterations it saves and the ⟨ΔL⟩ change it costs:
-    docs/throughput.md, "The Newton step test").
-    """
-    params = scene.solver
-    if scene.time is None or scene.environment.temperature <= 0 or params.xtol_thermal <= 0:
-        return params
-    xtol = max(params.xtol, params.xtol_thermal * tangent_step(scene))
-    return dataclasses.replace(params, xtol=xtol)
-
-
-def _check_step_size(scene: Scene) -> None:
-    """Refuse an exact-at-any-Δt scheme whose steps turn the tangent beyond what Newton follows."""
-    if scene.time is None or scene.time.scheme == "implicit_euler":
-        return
-    if scene.environment.temperature <= 0:
-        return
-    turn = tangent_step(scene)
-    if turn <= MAX_TANGENT_STEP:
-        return
-    lo, hi = math.log(scene.time.dt) - 40.0, math.log(scene.time.dt)
-    for _ in range(60):  # the turn grows with dt: bisect for the advised one
-        mid = 0.5 * (lo + hi)
-        below = tangent_step(scene, math.exp(mid)) < ADVISED_TANGENT_STEP
-        lo, hi = (mid, hi) if below else (lo, mid)
-    raise SceneError(
-        "time.dt",
-        f'with time.scheme = "{scene.time.scheme}" the tangent angle turns by ≈ {turn:.2f} rad '
-        f"rms per step at this temperature (exact dynamics of the linearised filament), beyond "
-        f"the {MAX_TANGENT_STEP} rad Newton can follow: lower time.dt to ≤ {math.exp(lo):.1e} s, "
-        'or use time.scheme = "implicit_euler" (it runs, but damps the fast modes: a biased ⟨ΔL⟩)',
-    )
-
-
 def _check_consistency(scene: Scene, tables: dict) -> None:
     """Checks that involve more than one section; nothing set may be silently ignored."""
     if scene.sampling is not None:
@@ -635,7 +573,6 @@ def _check_consistency(scene: Scene, tables: dict) -> None:
             "use clamped, or pinned with pinned/roller, or add a [time] section",
         )
     _check_free_translations(scene)
-    _check_step_size(scene)
     _check_variance_reduction(scene)
     if scene.potential is not None:
         f = scene.filament

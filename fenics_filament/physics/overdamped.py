@@ -32,10 +32,10 @@ from fenics_filament.fe.newton import NewtonFailure, solve_checked
 from fenics_filament.fe.problem import fixed_dofs, free_dofs, overdamped_problem
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.forms import overdamped as forms_overdamped
-from fenics_filament.io.scene import Drag, Environment, Solver, drag_coefficients
+from fenics_filament.io.scene import Solver
 from fenics_filament.physics.fixman import FixmanChain, fixman_moments
 from fenics_filament.physics.noise import ThermalNoise
-from fenics_filament.units import thermal_energy
+from fenics_filament.schemes import TimeScheme
 
 #: The shear stiffness a compressed element's K_soft borrows, in units of its |N_e|
 #: (Eq. (D19)): it keeps the element's negative string stiffness off its zig-zag.
@@ -48,16 +48,8 @@ CONTINUATION_STAGES = 4
 class StepFailure(RuntimeError):
     """A time step that no substep refinement could make converge."""
 
-    def __init__(self, system: int, step: int, depth: int, cause: NewtonFailure, scheme=""):
+    def __init__(self, system: int, step: int, depth: int, cause: NewtonFailure, hint: str):
         self.system, self.step, self.depth, self.residual = system, step, depth, cause.residual
-        hint = "lower time.dt, or raise solver.max_substep_depth or solver.max_iterations"
-        if scheme == "implicit_euler_gibbs":
-            # Its soft-stiffness loads kick every fast mode by a full thermal amplitude
-            # at any Δt (docs/dynamics.md): substeps do not make them smaller.
-            hint += (
-                '; with thermal rotations of order 1 per element, time.scheme = "implicit_euler"'
-                " at a small time.dt"
-            )
         super().__init__(
             f"system {system}, step {step}: Newton failed even on substeps of 1/2^{depth} "
             f"of the step; last residual norm {cause.residual:.3e} ({hint})"
@@ -118,12 +110,20 @@ class StepStatistics:
 class OverdampedStepper:
     """Time steps of ``system`` (docs/dynamics.md, Eqs. (D1)–(D13)).
 
+    Build it with `fenics_filament.ensemble.tasks.brownian_stepper`, which takes
+    every parameter from the run's plan (`fenics_filament.plan.RunPlan`).
+
     Parameters
     ----------
     system: the filament system; ``system.w`` is the state advanced in place.
-    environment, drag: temperature, viscosity and drag coefficients (scene sections).
-    dt: the time step [s].
-    params: Newton settings.
+    scheme: the time scheme (`fenics_filament.schemes`, ``time_scheme``; its name
+        is ``scheme``); it owns the time step ``scheme.dt`` [s], the one Δt of the
+        stepper (`step_size`), of its noise and of its linearisation. ``dt`` is
+        the length of the (sub)step being solved, data of the problem (a Constant
+        set before every solve).
+    zeta: (ζ_∥, ζ_⊥, ζ_r) per unit length (``plan.drag``).
+    kT: k_B T [pN·µm] (``plan.kT``; 0: no noise).
+    params: Newton settings (``plan.newton``).
     coupling: optional potential coupling.
     seed, system_index: the key of the thermal noise (``ensemble.seed`` and
         the system); `set_system` changes the system.
@@ -132,35 +132,31 @@ class OverdampedStepper:
     fixman: add the Fixman moments of `fenics_filament.physics.fixman` (Eq. D18),
         evaluated at the start of each step, to the thermal loads (T > 0; a
         measurement of docs/dynamics.md, "The frozen constraints", not a default).
-    scheme: ``"implicit_euler_gibbs"`` (Eq. (D14)), ``"midpoint"`` (the split midpoint,
-        Eq. (D11)) or ``"implicit_euler"`` (Eq. (D1)).
     """
 
     def __init__(
         self,
         system: FilamentSystem,
-        environment: Environment,
-        drag: Drag,
-        dt: float,
+        scheme: TimeScheme,
+        zeta: tuple[float, float, float],
+        kT: float,
         params: Solver,
         coupling: PotentialCoupling | None = None,
         seed: int = 0,
         system_index: int = 0,
         max_depth: int = 6,
-        scheme: str = "implicit_euler_gibbs",
         name: str = "overdamped",
         noise_sign: int = 1,
         fixman: bool = False,
     ):
         self.system = system
-        self.scheme = scheme
+        self.time_scheme, self.scheme = scheme, scheme.name
         self.max_depth = max_depth
-        self.step_size = dt
-        self.zeta = drag_coefficients(drag, environment, system.filament)
-        self.kT = thermal_energy(environment.temperature)
+        self.zeta = tuple(zeta)
+        self.kT = float(kT)
         self.coupling = coupling
         built = overdamped_problem(
-            system, self.zeta, dt, params, self.kT > 0, coupling=coupling, scheme=scheme, name=name
+            system, self.zeta, scheme, params, self.kT > 0, coupling=coupling, name=name
         )
         self.problem, self.w_n, self.dt, self.thermal = (
             built.problem,
@@ -189,7 +185,9 @@ class OverdampedStepper:
         if self.stiffness_noise is not None:
             self.set_reference_tension()
         self.noise = (
-            ThermalNoise(seed, system_index, dt, self.size, noise_sign) if self.kT > 0 else None
+            ThermalNoise(seed, system_index, scheme.dt, self.size, noise_sign)
+            if self.kT > 0
+            else None
         )
         self.statistics = StepStatistics()
         # The Fixman moments (Eq. D18) of the frozen inextensibility constraints, at
@@ -205,6 +203,11 @@ class OverdampedStepper:
                 self.node_weight,
                 self.zeta[:2],
             )
+
+    @property
+    def step_size(self) -> float:
+        """The time step Δt [s]: the scheme's (``scheme.dt``)."""
+        return self.time_scheme.dt
 
     def _use_compiled(self, params: Solver) -> None:
         """Solve with the compiled backend if it applies and passes its self-check.
@@ -646,7 +649,7 @@ class OverdampedStepper:
             self.system.w.x.scatter_forward()
             if len(path) >= self.max_depth:
                 raise StepFailure(
-                    self.system_index, step, len(path), failure, self.scheme
+                    self.system_index, step, len(path), failure, self.time_scheme.failure_hint()
                 ) from failure
             stats.max_depth = max(stats.max_depth, len(path) + 1)
             if self.noise is None:  # T = 0: the halves of a zero increment

@@ -161,9 +161,10 @@ def _advised_dt(scene: dict) -> float:
 
     from fenics_filament.errors import SceneError
     from fenics_filament.io.scene import scene_from_mapping
+    from fenics_filament.plan import resolve
 
     try:
-        scene_from_mapping(scene)
+        resolve(scene_from_mapping(scene))
     except SceneError as exc:
         return float(re.search(r"lower time.dt to ≤ ([0-9.e+-]+) s", str(exc)).group(1))
     return scene["time"]["dt"]
@@ -529,9 +530,10 @@ def _release(scheme: str, temperature: float, dt: float, steps: int) -> dict:
 
     from dolfinx import fem
 
+    from fenics_filament.ensemble.tasks import brownian_stepper
     from fenics_filament.fe.system import FilamentSystem
     from fenics_filament.io.scene import scene_from_mapping
-    from fenics_filament.physics.overdamped import OverdampedStepper, StepFailure
+    from fenics_filament.physics.overdamped import StepFailure
     from fenics_filament.physics.static import solve_static
 
     length, kappa = 5.0, 0.0559
@@ -552,9 +554,7 @@ def _release(scheme: str, temperature: float, dt: float, steps: int) -> dict:
     energy_form = fem.form(system.stored_energy())
     tip = system.nodal_positions()[np.argmax(system.node_coordinates[:, 0])]
     system.right_load.x.array[:] = 0.0  # release
-    stepper = OverdampedStepper(
-        system, scene.environment, scene.drag, dt, scene.solver, seed=2, scheme=scheme
-    )
+    stepper = brownian_stepper(scene, solver=scene.solver, seed=2, system=system)
     drag_form = fem.form(stepper._forms.drag_form)
     e0 = fem.assemble_scalar(energy_form)
     dissipated, message, finished = 0.0, "", True
