@@ -28,8 +28,22 @@ A new scheme is one class here (with its name in the scene's vocabulary,
 from dataclasses import dataclass
 from typing import ClassVar
 
+import ufl
+
 from fenics_filament.errors import SceneError
+from fenics_filament.forms import overdamped
 from fenics_filament.theory import thermal
+
+
+def beam_tangent(system, tangent: str):
+    """Newton tangent of the beam's internal virtual work: ``"mip"`` or ``"consistent"``.
+
+    The MIP tangent (independent section forces, forms/reissner.py) or UFL's
+    consistent derivative; the static problem's and the end-of-step schemes'.
+    """
+    if tangent == "mip":
+        return system.elastic_jacobian()
+    return ufl.derivative(system.elastic_residual(), system.w, ufl.TrialFunction(system.W))
 
 
 @dataclass(frozen=True)
@@ -49,10 +63,45 @@ class TimeScheme:
     potential_at_midpoint: ClassVar[bool] = False
     stiffness_noise_loads: ClassVar[bool] = False
     reference_name: ClassVar[str] = "chain_gibbs"
+    #: What the linearised chain cannot show of the scheme on the nonlinear beam, in
+    #: words (a thermal reference's ``known_bias``), or None.
+    known_bias: ClassVar[str | None] = None
 
     def failure_hint(self) -> str:
         """The advice of a `StepFailure` of this scheme."""
         return "lower time.dt, or raise solver.max_substep_depth or solver.max_iterations"
+
+    # -- the residual and its tangent (UFL; ``state`` = (u, θ, u_n, θ_n, v, η)) --
+
+    def internal_work(self, system, state):
+        r"""`\delta\Pi_{int}` of the step: at the end of the step, `w_{n+1}` (Eq. (D1))."""
+        return system.elastic_residual()
+
+    def internal_tangent(self, system, state, internal, tangent: str):
+        """The Newton tangent of `internal_work` (``solver.tangent``: "mip" or "consistent")."""
+        return beam_tangent(system, tangent)
+
+    def stiffness_noise_work(self, system, state, moment, transverse):
+        """The virtual work of the soft-stiffness loads (DG0 ``moment``, ``transverse``),
+        for a scheme with ``stiffness_noise_loads``."""
+        raise NotImplementedError(f"{self.name} has no soft-stiffness loads")
+
+    # -- the linearised step (Eq. (D12)) ------------------------------------
+
+    def stiffness_split(self, d_w, d_w_n, hessian=None):
+        r"""(K_end, K_mid) of the linearised step from `\partial F/\partial w` (``d_w``),
+        a callable that assembles `\partial F/\partial w_n` (``d_w_n``) and the
+        potential's Hessian (or None), all on every dof.
+
+        The step is `(C + \Delta t K_{end} + \tfrac12\Delta t K_{mid})\,y_{n+1} =
+        (C - \tfrac12\Delta t K_{mid})\,y_n + \xi`: here everything at the end
+        of the step, `K_{mid} = 0`, the Hessian in `K_{end}`.
+        """
+        K_mid = 0.0 * d_w
+        K_end = d_w - 0.5 * K_mid
+        if hessian is not None:
+            K_end = K_end + hessian
+        return K_end, K_mid
 
     # -- the exact reference on the linearised chain ---------------------------
 
@@ -92,6 +141,16 @@ class ImplicitEulerGibbs(TimeScheme):
 
     name: ClassVar[str] = "implicit_euler_gibbs"
     stiffness_noise_loads: ClassVar[bool] = True
+    #: Measured per band of sine modes (docs/dynamics.md, "Where it is not exact");
+    #: printed beside the deviation so that it is not read as a failed run.
+    known_bias: ClassVar[str | None] = (
+        "implicit_euler_gibbs on the nonlinear beam samples <dL> high by a frozen-mode metric "
+        "effect (the modes a step freezes or answers statically act as constraints on the "
+        "modes it resolves): at 400 elements and dt = 0.01 s, against the exact law, sine "
+        "modes n = 8-20 +2.9 %, n = 21-60 +1.2 %, n > 60 none; +1.3 % in all (the main job: "
+        "about +4 stderr_thermal); within about 0.5 % at dt >= 0.1 s, about +2.3 % at "
+        "dt = 0.001 s (docs/dynamics.md, 'Where it is not exact')"
+    )
 
     def failure_hint(self) -> str:
         # Its soft-stiffness loads kick every fast mode by a full thermal amplitude
@@ -99,6 +158,15 @@ class ImplicitEulerGibbs(TimeScheme):
         return super().failure_hint() + (
             '; with thermal rotations of order 1 per element, time.scheme = "implicit_euler"'
             " at a small time.dt"
+        )
+
+    def stiffness_noise_work(self, system, state, moment, transverse):
+        # The transverse force follows the end-of-step tangent t2(θ): with the
+        # start-of-step t2(θ_n) the stationary ⟨ΔL⟩ falls ~1 % short at Δt ≥ 1 s
+        # (docs/dynamics.md, "Where it is not exact"); its tangent term joins J.
+        _, theta, _, _, v, eta = state
+        return overdamped.stiffness_noise_work(
+            moment, transverse, theta, v, eta, system.t0, system.dx_reduced
         )
 
     def chain_reference(self, K, C, G, kT) -> float:
@@ -119,6 +187,31 @@ class SplitMidpoint(TimeScheme):
 
     name: ClassVar[str] = "midpoint"
     potential_at_midpoint: ClassVar[bool] = True
+
+    def internal_work(self, system, state):
+        u, theta, u_n, theta_n, v, eta = state
+        return overdamped.split_midpoint_internal_work(
+            u, theta, u_n, theta_n, v, eta, system.t0, system.EA, system.GAs, system.EI,
+            system.dx_reduced,
+        )  # fmt: skip
+
+    def internal_tangent(self, system, state, internal, tangent: str):
+        if tangent != "mip":
+            return ufl.derivative(internal, system.w, ufl.TrialFunction(system.W))
+        u, theta, u_n, theta_n, v, eta = state
+        return overdamped.split_midpoint_jacobian_mip(
+            u, theta, u_n, theta_n, v, eta, system.w, ufl.TrialFunction(system.W), system.t0,
+            system.EA, system.GAs, system.EI, system.section_forces, system.dx_reduced,
+        )  # fmt: skip
+
+    def stiffness_split(self, d_w, d_w_n, hessian=None):
+        r"""`K_{mid} = 2\,\partial F/\partial w_n` (the stiffness taken at `w_{n+1/2}`,
+        the potential's Hessian with it), `K_{end} = \partial F/\partial w - \tfrac12 K_{mid}`."""
+        K_mid = 2.0 * d_w_n()
+        K_end = d_w - 0.5 * K_mid
+        if hessian is not None:
+            K_mid = K_mid + hessian
+        return K_end, K_mid
 
     def chain_reference(self, K, C, G, kT) -> float:
         return thermal.chain_gibbs_mean_quadratic_sparse(K, G, kT)

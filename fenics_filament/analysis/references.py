@@ -26,6 +26,7 @@ from fenics_filament.physics.overdamped import OverdampedStepper
 from fenics_filament.physics.static import solve_static
 from fenics_filament.plan import as_plan
 from fenics_filament.potentials import sample_field
+from fenics_filament.schemes import ImplicitEulerGibbs
 from fenics_filament.theory import ensemble as theory_ensemble
 from fenics_filament.theory import strong_tension, thermal
 
@@ -35,18 +36,9 @@ def deviation(measured: float, reference: float, error: float) -> float:
     return (measured - reference) / error if error > 0 else float("nan")
 
 
-#: What the linearised chain cannot show: implicit_euler_gibbs's frozen-mode metric
-#: effect on the nonlinear beam, measured per band of sine modes (docs/dynamics.md,
-#: "Where it is not exact"); printed beside the deviation so that it is not read as a
-#: failed run.
-FROZEN_MODE_METRIC_EFFECT = (
-    "implicit_euler_gibbs on the nonlinear beam samples <dL> high by a frozen-mode metric "
-    "effect (the modes a step freezes or answers statically act as constraints on the "
-    "modes it resolves): at 400 elements and dt = 0.01 s, against the exact law, sine "
-    "modes n = 8-20 +2.9 %, n = 21-60 +1.2 %, n > 60 none; +1.3 % in all (the main job: "
-    "about +4 stderr_thermal); within about 0.5 % at dt >= 0.1 s, about +2.3 % at "
-    "dt = 0.001 s (docs/dynamics.md, 'Where it is not exact')"
-)
+#: What the linearised chain cannot show for implicit_euler_gibbs (its scheme's
+#: ``known_bias``, `fenics_filament.schemes.ImplicitEulerGibbs`).
+FROZEN_MODE_METRIC_EFFECT = ImplicitEulerGibbs.known_bias
 
 
 def thermal_reference(plan) -> dict | None:
@@ -70,9 +62,9 @@ def thermal_reference(plan) -> dict | None:
     - ``continuum``: equipartition, ΔL_T = Σ k_BT / (2(κ z_n² + τ))
       (`fenics_filament.theory.thermal.thermal_excess_length`), for a
       pinned–roller filament under a tension τ = ``scene.end_tension`` > 0;
-    - ``known_bias`` (``implicit_euler_gibbs`` only): the frozen-mode metric
-      effect the linearised chain cannot show, in words
-      (`FROZEN_MODE_METRIC_EFFECT`).
+    - ``known_bias`` (a scheme that has one, ``scheme.known_bias``:
+      ``implicit_euler_gibbs``'s frozen-mode metric effect): what the linearised
+      chain cannot show, in words.
 
     Each includes the static ΔL (the axial stretch −τL0/EA). None for a scene
     with a potential or at T = 0. The linearised chain has a stationary
@@ -130,8 +122,8 @@ def thermal_reference(plan) -> dict | None:
         "the chain's Gibbs value, docs/dynamics.md Eqs. (D13), (D15); implicit_euler: its "
         "finite-dt mean)",
     }
-    if scheme.name == "implicit_euler_gibbs":
-        out["known_bias"] = FROZEN_MODE_METRIC_EFFECT
+    if scheme.known_bias is not None:
+        out["known_bias"] = scheme.known_bias
     tau = scene.end_tension
     if left.type == "pinned" and tau is not None and tau > 0:
         out["continuum"] = static + thermal.thermal_excess_length(

@@ -64,8 +64,9 @@ class PotentialCoupling:
         self._h = system.nodes_of(self.hess_V.function_space)
         self._last = None  # nodal positions of the last evaluation
         self.evaluations = 0
-        # Midpoint evaluation (time steps of the split midpoint scheme): the field
-        # is taken at r((w_n + w)/2), whose derivative in w carries a factor ½.
+        # Midpoint evaluation (the time step of a scheme whose potential_at_midpoint,
+        # fenics_filament.schemes, e.g. the split midpoint): the field is taken at
+        # r((w_n + w)/2), whose derivative in w carries a factor ½.
         self._anchor = None
         self.jacobian_factor = fem.Constant(msh, default_scalar_type(1.0))
 

@@ -11,9 +11,9 @@ SNES must call during a Newton solve:
   thermal virtual work, with the start-of-step state ``w_n``, the step
   ``dt`` (a Constant) and the nodal thermal load (a Function) as data, so
   that one compiled form serves every step, substep and system;
-- `beam_tangent`: the **tangent choice** (``solver.tangent``), written
-  once: the MIP tangent (independent section forces, forms/reissner.py) or
-  UFL's consistent derivative;
+- `beam_tangent` (`fenics_filament.schemes`): the **tangent choice**
+  (``solver.tangent``), written once: the MIP tangent (independent section
+  forces, forms/reissner.py) or UFL's consistent derivative;
 - the **SNES hooks**, all attached by `newton_problem`: the MIP section
   force update (SNES update hook, before each Jacobian), the potential's
   refresh from the current iterate (wrapping the residual and Jacobian
@@ -41,16 +41,9 @@ from fenics_filament.fe.newton import RotationLimit, nonlinear_problem
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.forms import overdamped
 from fenics_filament.io.scene import Solver
-from fenics_filament.schemes import TimeScheme
+from fenics_filament.schemes import TimeScheme, beam_tangent
 
 # -- the tangent choice --------------------------------------------------------
-
-
-def beam_tangent(system: FilamentSystem, tangent: str):
-    """Newton tangent of the beam's internal virtual work: ``"mip"`` or ``"consistent"``."""
-    if tangent == "mip":
-        return system.elastic_jacobian()
-    return ufl.derivative(system.elastic_residual(), system.w, ufl.TrialFunction(system.W))
 
 
 # -- static equilibrium --------------------------------------------------------
@@ -139,14 +132,12 @@ def overdamped_problem(
         F(w; w_n, \mathbf f_{th}) = \text{drag}(w - w_n)/\Delta t + \delta\Pi_{int}
         - \delta\Pi_{ext} + \delta\Pi_V - \text{thermal} .
 
-    ``scheme = "implicit_euler"``: `\delta\Pi_{int}` and the potential
-    at the end of the step (the paper's scheme); ``"implicit_euler_gibbs"``:
-    the same with the soft-stiffness thermal loads of Eq. (D14)
-    (`fenics_filament.forms.overdamped.stiffness_noise_work`), whose
-    stationary law is the linearised chain's Gibbs law at any Δt; ``"midpoint"``: the split
-    midpoint internal work (stiff section forces at the end of the step,
-    kinematics and bending at `w_{n+1/2}`, forms/overdamped.py) and the
-    potential at `w_{n+1/2}`. The loads are dead, the same in both.
+    The time scheme (`fenics_filament.schemes`) gives the internal work and its
+    tangent (``ImplicitEuler``, ``ImplicitEulerGibbs``: at the end of the step;
+    ``SplitMidpoint``: the split midpoint of forms/overdamped.py), whether the
+    soft-stiffness thermal loads of Eq. (D14) join (``stiffness_noise_loads``) and
+    where the potential is taken (``potential_at_midpoint``); its ``dt`` is the
+    start value of the (sub)step Constant. The loads are dead, the same in all.
     ``zeta`` = (ζ_∥, ζ_⊥, ζ_r) per unit length. The tangent is the drag's
     (exact: θ_n is data) plus the beam's (MIP or consistent, ``params.tangent``)
     plus the potential's Hessian term.
@@ -176,14 +167,8 @@ def overdamped_problem(
         u, theta, u_n, theta_n, v, eta, dt_c, zeta_parallel, zeta_perpendicular,
         zeta_rotational, dx,
     )  # fmt: skip
-    midpoint = scheme.name == "midpoint"
-    if midpoint:
-        internal = overdamped.split_midpoint_internal_work(
-            u, theta, u_n, theta_n, v, eta, system.t0, system.EA, system.GAs, system.EI,
-            system.dx_reduced,
-        )  # fmt: skip
-    else:
-        internal = system.elastic_residual()
+    state = (u, theta, u_n, theta_n, v, eta)
+    internal = scheme.internal_work(system, state)
     external = system.external_work()
     elastic = internal if external is None else internal - external
     # The step-constant affine part: drag (affine in w: θ_n is data), external and
@@ -197,33 +182,19 @@ def overdamped_problem(
     if thermal:
         load = fem.Function(W, name="thermal_load")
         step_residual = step_residual - noise_scale * overdamped.thermal_work(load, v, eta, dx)
-        if scheme.name == "implicit_euler_gibbs":
+        if scheme.stiffness_noise_loads:
             S = fem.functionspace(msh, ("DG", 0))
             stiffness = (
                 fem.Function(S, name="thermal_moment"),
                 fem.Function(S, name="thermal_transverse_force"),
             )
-            # The transverse force follows the end-of-step tangent t2(θ): with the
-            # start-of-step t2(θ_n) the stationary ⟨ΔL⟩ falls ~1 % short at Δt ≥ 1 s
-            # (docs/dynamics.md, "Where it is not exact"); its tangent term joins J.
-            noise = overdamped.stiffness_noise_work(
-                *stiffness, theta, v, eta, system.t0, system.dx_reduced
-            )
+            noise = scheme.stiffness_noise_work(system, state, *stiffness)
             iteration_residual = iteration_residual - noise_scale * noise
             noise_tangent = -noise_scale * ufl.derivative(noise, system.w, ufl.TrialFunction(W))
-    if not midpoint:
-        beam = beam_tangent(system, params.tangent)
-    elif params.tangent == "mip":
-        dw = ufl.TrialFunction(W)
-        beam = overdamped.split_midpoint_jacobian_mip(
-            u, theta, u_n, theta_n, v, eta, system.w, dw, system.t0, system.EA, system.GAs,
-            system.EI, system.section_forces, system.dx_reduced,
-        )  # fmt: skip
-    else:
-        beam = ufl.derivative(internal, system.w, ufl.TrialFunction(W))
+    beam = scheme.internal_tangent(system, state, internal, params.tangent)
     iteration_jacobian = beam if noise_tangent is None else beam + noise_tangent
     if coupling is not None:
-        if midpoint:
+        if scheme.potential_at_midpoint:
             coupling.evaluate_at_midpoint(w_n)
         iteration_residual = iteration_residual + coupling.residual()
         iteration_jacobian = iteration_jacobian + coupling.jacobian()

@@ -684,31 +684,27 @@ class OverdampedStepper:
 
         The linearised step is `(C + \Delta t K_{end} + \tfrac12\Delta t K_{mid})\,
         y_{n+1} = (C - \tfrac12\Delta t K_{mid})\,y_n + \xi` (Eq. (D12));
-        implicit Euler has `K_{mid} = 0`. From the residual's
-        derivatives at `w = w_n`: `K_{mid} = 2\,\partial F/\partial w_n`,
-        `K_{end} = \partial F/\partial w - \tfrac12 K_{mid}`. With a potential
-        coupling its Hessian joins `K_{end}` (`K_{mid}` for the midpoint,
-        which takes the field at `w_{n+1/2}`).
+        implicit Euler has `K_{mid} = 0`. From the residual's derivatives at
+        `w = w_n`, split by the scheme (`TimeScheme.stiffness_split`: the
+        midpoint's `K_{mid} = 2\,\partial F/\partial w_n`, `K_{end} = \partial
+        F/\partial w - \tfrac12 K_{mid}`); with a potential coupling its Hessian
+        joins where the scheme takes the field.
         """
         w = self.system.w
         self.w_n.x.array[:] = w.x.array
         elastic = self._forms.elastic_form
         trial = ufl.TrialFunction(self.system.W)
         d_w = assembled(ufl.derivative(elastic, w, trial), sparse)
-        if self.scheme == "midpoint":
-            K_mid = 2.0 * assembled(ufl.derivative(elastic, self.w_n, trial), sparse)
-        else:
-            K_mid = 0.0 * d_w
-        K_end = d_w - 0.5 * K_mid
+        # The drag form carries 1/dt of the (sub)step Constant: C is independent of it.
         C = assembled(ufl.derivative(self._forms.drag_form, w), sparse) * float(self.dt.value)
+        hessian = None
         if self.coupling is not None:  # the potential's Hessian, where the step takes it
             self.coupling.update(w.x.array)
             factor = float(self.coupling.jacobian_factor.value)
             hessian = assembled(self.coupling.jacobian(), sparse) / factor
-            if self.scheme == "midpoint":
-                K_mid = K_mid + hessian
-            else:
-                K_end = K_end + hessian
+        K_end, K_mid = self.time_scheme.stiffness_split(
+            d_w, lambda: assembled(ufl.derivative(elastic, self.w_n, trial), sparse), hessian
+        )
         free = free_dofs(self.system)
 
         def cut(M):
