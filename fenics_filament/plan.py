@@ -93,10 +93,10 @@ def check_step_size(scene: Scene, scheme: TimeScheme, turn: float | None = None)
     ``time.dt`` with the advised Δt."""
     if not scheme.step_guard or scene.environment.temperature <= 0:
         return
-    turn = tangent_step(scene) if turn is None else turn
+    turn = tangent_step(scene, scheme.dt) if turn is None else turn
     if turn <= MAX_TANGENT_STEP:
         return
-    lo, hi = math.log(scene.time.dt) - 40.0, math.log(scene.time.dt)
+    lo, hi = math.log(scheme.dt) - 40.0, math.log(scheme.dt)
     for _ in range(60):  # the turn grows with dt: bisect for the advised one
         mid = 0.5 * (lo + hi)
         below = tangent_step(scene, math.exp(mid)) < ADVISED_TANGENT_STEP
@@ -186,9 +186,9 @@ def resolve(scene: Scene) -> RunPlan:
     scheme = None
     turn = None
     if scene.time is not None:
-        scheme = time_scheme(scene.time.scheme, scene.time.dt)
+        scheme = time_scheme(scene.time.scheme, scene.time.dt)  # the one read of time.dt
         if scene.environment.temperature > 0:
-            turn = tangent_step(scene)
+            turn = tangent_step(scene, scheme.dt)
         check_step_size(scene, scheme, turn)
     return RunPlan(
         scene=scene,
