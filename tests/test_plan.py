@@ -116,3 +116,21 @@ def test_the_step_guard_is_the_plans_and_names_time_dt():
         resolve(scene)
     hot["time"]["scheme"] = "implicit_euler"
     assert resolve(scene_from_mapping(hot)).scheme.step_guard is False
+
+
+def test_check_of_an_athermal_brownian_scene_compiles_nothing(tmp_path):
+    """``fenics-filament check`` resolves the scene (the evaluation search included) and
+    prints what the run will use, without dolfinx unless a thermal reference is due
+    (T > 0): here T = 0 in an ``auto`` potential."""
+    scene = BROWNIAN_SCENE.format(steps=12) + POTENTIAL
+    scene = scene.replace("[time]", "[environment]\ntemperature = 0.0\n[time]")
+    scene = scene.replace("count = 2", "count = 2\nspacing = 1.0")  # inside the box
+    path = tmp_path / "scene.toml"
+    path.write_text(scene)
+    code = (
+        "import sys; from fenics_filament.cli import main; "
+        f"code = main(['check', {str(path)!r}]); print(code, 'dolfinx' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split()[-2:] == ["0", "False"], out.stderr
+    assert "run: potential_evaluation = " in out.stderr and "run: newton.xtol = " in out.stderr
