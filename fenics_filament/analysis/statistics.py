@@ -92,6 +92,48 @@ def ensemble_statistics(values_by_system) -> dict:
     }
 
 
+def filament_ensemble(filaments_by_system, shared_disorder: bool) -> dict:
+    """The ensemble mean of per-filament means and its errors, thermal and ensemble.
+
+    ``filaments_by_system``: for every system the list of its filaments'
+    statistics (dicts with ``mean``, ``stderr`` and ``plateau``, as
+    `mean_and_error` gives; without ``stderr`` the thermal error is NaN).
+    ``shared_disorder``: the filaments of a system share a realisation of the
+    potential, so the independent samples are the systems (the means over their
+    filaments); otherwise every filament is one.
+
+    Returns ``mean`` (over all filaments), ``stderr_thermal`` (the filaments'
+    block errors combined: √Σ stderr² / count), ``stderr_ensemble`` (the spread
+    of the independent samples' means, NaN with one), ``stderr`` (the ensemble
+    error if there is more than one sample, else the thermal one), ``filaments``,
+    ``ensemble_samples``, ``filaments_without_plateau`` and ``spread`` (what the
+    ensemble error is the spread of, in words).
+    """
+    filaments = [f for system in filaments_by_system for f in system]
+    means = np.array([f["mean"] for f in filaments])
+    errors = np.array([f.get("stderr", np.nan) for f in filaments])
+    thermal = np.sqrt(np.sum(errors**2)) / len(means)
+    if shared_disorder:
+        samples = np.array([np.mean([f["mean"] for f in system]) for system in filaments_by_system])
+        spread = "spread of the per-system means (mean over a system's filaments, which share "
+        spread += "its potential realisation): thermal + disorder"
+    else:
+        samples = means
+        spread = "spread of the filament means (independent without a potential)"
+    n = len(samples)
+    ensemble = np.std(samples, ddof=1) / np.sqrt(n) if n > 1 else float("nan")
+    return {
+        "mean": float(np.mean(means)),
+        "stderr": float(ensemble if n > 1 else thermal),
+        "stderr_thermal": float(thermal),
+        "stderr_ensemble": float(ensemble),
+        "filaments": len(means),
+        "ensemble_samples": n,
+        "filaments_without_plateau": sum(not f.get("plateau", False) for f in filaments),
+        "spread": spread,
+    }
+
+
 def jackknife(estimator, samples) -> tuple[float, float]:
     """(estimate, standard error) of ``estimator`` of the mean of ``samples`` (rows).
 

@@ -27,8 +27,9 @@ import time
 import h5py
 import numpy as np
 
-from fenics_filament.analysis.references import deviation, thermal_reference, unresolved_modes
-from fenics_filament.ensemble.tasks import Interrupted
+from fenics_filament.analysis.references import deviation, thermal_reference
+from fenics_filament.analysis.statistics import filament_ensemble
+from fenics_filament.ensemble.tasks import Interrupted, add_unresolved_modes
 from fenics_filament.io.scene import Scene, Time
 from fenics_filament.potentials import brownian_evaluation, sample_field
 from fenics_filament.sampling import (
@@ -207,17 +208,7 @@ class EquilibriumTask:
             )
         if reference is not None:
             summary["theory"] = reference
-        try:
-            unresolved = unresolved_modes(
-                brownian, reference if scene.potential is None and reference else None
-            )
-        except Exception as exc:  # noqa: BLE001
-            unresolved = {"error": f"unresolved_modes failed: {exc!r}"}
-        if unresolved is not None and "correction" in unresolved:
-            summary.setdefault("theory", {})["unresolved_modes"] = unresolved
-            el = summary["excess_length"]
-            el["mean_with_unresolved_modes"] = el["mean"] + unresolved["correction"]
-        return summary
+        return add_unresolved_modes(summary, brownian, reference)
 
 
 def _gibbs_reference(reference: dict | None) -> dict | None:
@@ -239,36 +230,22 @@ def _gibbs_reference(reference: dict | None) -> dict | None:
 def combine_equilibrium(results: list[dict], scene: Scene) -> dict:
     """Ensemble summary of the per-system results of an equilibrium run (rank 0).
 
-    The same ``excess_length`` keys as a Brownian run (``combine_brownian``): without a
-    potential every filament is an independent sample; with one, the systems are
-    (the spread of the per-system means). Plus the sampler's diagnostics.
+    The same ``excess_length`` statistics as a Brownian run
+    (`fenics_filament.analysis.statistics.filament_ensemble`): without a potential
+    every filament is an independent sample; with one, the systems are (the spread of
+    the per-system means). Plus the sampler's diagnostics.
     """
     filaments = [f for r in results for f in r["filaments"]]
-    means = np.array([f["mean"] for f in filaments])
-    thermal = np.sqrt(np.sum(np.array([f["stderr"] for f in filaments]) ** 2)) / len(means)
-    if scene.potential is not None:
-        samples = np.array([np.mean([f["mean"] for f in r["filaments"]]) for r in results])
-        spread = "spread of the per-system means (mean over a system's filaments, which share "
-        spread += "its potential realisation): thermal + disorder"
-    else:
-        samples = means
-        spread = "spread of the filament means (independent without a potential)"
-    n = len(samples)
-    ensemble = np.std(samples, ddof=1) / np.sqrt(n) if n > 1 else float("nan")
+    el = filament_ensemble([r["filaments"] for r in results], scene.potential is not None)
+    spread = el.pop("spread")
     rhat = [f["rhat"] for f in filaments]
     acceptance = [a for f in filaments for a in f["acceptance"]]
     swaps = [s for f in filaments for chain in f["swap_acceptance"] for s in chain]
     sampling = scene.sampling
     return {
         "mode": "equilibrium",
-        "excess_length": {
-            "mean": float(np.mean(means)),
-            "stderr": float(ensemble if n > 1 else thermal),
-            "stderr_thermal": float(thermal),
-            "stderr_ensemble": float(ensemble),
-            "filaments": len(means),
-            "ensemble_samples": n,
-            "filaments_without_plateau": sum(not f["plateau"] for f in filaments),
+        "excess_length": el
+        | {
             "filaments_above_rhat": sum(not r <= RHAT_WARNING for r in rhat),
             "averaged_samples": sampling.samples * sampling.chains,
             "note": "exact equilibrium sampler (docs/sampling.md), after burn-in; "

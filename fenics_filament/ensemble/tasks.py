@@ -32,7 +32,11 @@ from fenics_filament.analysis.references import (
     thermal_reference,
     unresolved_modes,
 )
-from fenics_filament.analysis.statistics import ensemble_statistics, mean_and_error
+from fenics_filament.analysis.statistics import (
+    ensemble_statistics,
+    filament_ensemble,
+    mean_and_error,
+)
 from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.system import FilamentSystem, filament_results
 from fenics_filament.io.field_output import write_field_outputs
@@ -437,17 +441,27 @@ class BrownianTask:
             )
         if reference is not None:
             summary["theory"] = reference
-        try:
-            unresolved = unresolved_modes(
-                self.scene, reference if self.scene.potential is None else None
-            )
-        except Exception as exc:  # noqa: BLE001
-            unresolved = {"error": f"unresolved_modes failed: {exc!r}"}
-        if unresolved is not None and "correction" in unresolved:
-            summary.setdefault("theory", {})["unresolved_modes"] = unresolved
-            el = summary["excess_length"]
-            el["mean_with_unresolved_modes"] = el["mean"] + unresolved["correction"]
-        return summary
+        return add_unresolved_modes(summary, self.scene, reference)
+
+
+def add_unresolved_modes(summary: dict, scene: Scene, reference: dict | None) -> dict:
+    """``summary`` with ``theory.unresolved_modes``, ``excess_length.mean_with_unresolved_modes``.
+
+    Where `unresolved_modes` has a correction for ``scene`` (``reference``: its
+    `thermal_reference` without a potential, if made); never raises (a failure is
+    recorded as ``{"error": …}`` and nothing is added).
+    """
+    try:
+        unresolved = unresolved_modes(
+            scene, reference if scene.potential is None and reference else None
+        )
+    except Exception as exc:  # noqa: BLE001
+        unresolved = {"error": f"unresolved_modes failed: {exc!r}"}
+    if unresolved is not None and "correction" in unresolved:
+        summary.setdefault("theory", {})["unresolved_modes"] = unresolved
+        el = summary["excess_length"]
+        el["mean_with_unresolved_modes"] = el["mean"] + unresolved["correction"]
+    return summary
 
 
 def control_variate_summary(results: list[dict], controls_only: list[dict], scene: Scene) -> dict:
@@ -495,33 +509,17 @@ def combine_brownian(results: list[dict], scene: Scene) -> dict:
     ensemble error is the spread of the filament means. With one, the
     filaments of a system share its realisation of the potential, so the
     independent samples are the systems: the spread of the per-system means
-    (each the mean over that system's filaments).
+    (each the mean over that system's filaments): `filament_ensemble`.
     """
-    filaments = [f for r in results for f in r["filaments"]]
-    means = np.array([f["mean"] for f in filaments])
-    thermal = np.sqrt(np.sum(np.array([f["stderr"] for f in filaments]) ** 2)) / len(means)
-    if scene.potential is not None:
-        samples = np.array([np.mean([f["mean"] for f in r["filaments"]]) for r in results])
-        spread = "spread of the per-system means (mean over a system's filaments, which share "
-        spread += "its potential realisation): thermal + disorder"
-    else:
-        samples = means
-        spread = "spread of the filament means (independent without a potential)"
-    n = len(samples)
-    ensemble = np.std(samples, ddof=1) / np.sqrt(n) if n > 1 else float("nan")
+    el = filament_ensemble([r["filaments"] for r in results], scene.potential is not None)
+    spread = el.pop("spread")
     total = StepStatistics()
     for r in results:
         total.add(StepStatistics.from_dict(r["newton"]))
     return {
         "mode": "brownian",
-        "excess_length": {
-            "mean": float(np.mean(means)),
-            "stderr": float(ensemble if n > 1 else thermal),
-            "stderr_thermal": float(thermal),
-            "stderr_ensemble": float(ensemble),
-            "filaments": len(means),
-            "ensemble_samples": n,
-            "filaments_without_plateau": sum(not f.get("plateau", False) for f in filaments),
+        "excess_length": el
+        | {
             "averaged_steps": scene.time.steps - scene.time.burn_in,
             "note": "after burn-in; stderr_thermal: block averaging of each filament's series "
             f"(time correlation), combined; stderr_ensemble: {spread}, over "
@@ -530,7 +528,7 @@ def combine_brownian(results: list[dict], scene: Scene) -> dict:
             "had not plateaued (correlation time not short against the run: their stderr "
             "is too small)",
         },
-        "filaments": filaments,
+        "filaments": [f for r in results for f in r["filaments"]],
         "newton": total.to_dict(),
         "systems": [
             {"system": r["system"], "newton": r["newton"], "wall_time": r["wall_time"]}

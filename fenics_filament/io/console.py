@@ -12,6 +12,8 @@ an error bar is:
   reference ``theory.chain_scheme`` (older summaries:
   ``theory.chain_implicit_euler``) is ``theory.deviation_in_stderr``, in
   units of ``excess_length.stderr_thermal``, as the summary computes it;
+- equilibrium: the same ⟨ΔL⟩ block (one function for both), against
+  ``theory.chain_gibbs``, with the sampler's mixing diagnostics;
 - athermal: ``ensemble.mean`` ± ``ensemble.standard_error`` and
   ``ensemble.deviation_from_theory_in_se`` against
   ``theory.mean_excess_length``;
@@ -82,77 +84,150 @@ def steps_for_plateau(filaments: list[dict], averaged_steps: int) -> int | None:
 _REFERENCE_KEYS = {"chain_scheme", "chain_implicit_euler"}
 
 
-def _brownian(summary: dict) -> list[str]:
+def _ensemble_mean(summary: dict) -> list[str]:
+    """⟨ΔL⟩ of a Brownian or an equilibrium run: the same statistics, one block.
+
+    Both summaries carry ``excess_length`` from
+    `fenics_filament.analysis.statistics.filament_ensemble`; what differs is
+    what was averaged (time steps, or a sampler's proposals), the references,
+    and the diagnostics (Newton, or the sampler's mixing).
+    """
     el = summary["excess_length"]
+    brownian = summary.get("mode") == "brownian"
     which = "stderr_ensemble" if el.get("ensemble_samples", 0) > 1 else "stderr_thermal"
+    averaged = (
+        f"{el.get('averaged_steps')} averaged steps each"
+        if brownian
+        else f"{el.get('averaged_samples')} recorded proposals each"
+    )
     lines = [
         f"  ⟨ΔL⟩ = {_num(el['mean'], 'µm')} ± {_num(el['stderr'], 'µm')}  "
         f"(± is excess_length.stderr = {which}, over {el.get('ensemble_samples')} "
-        f"ensemble samples; {el.get('filaments')} filaments, "
-        f"{el.get('averaged_steps')} averaged steps each)",
+        f"ensemble samples; {el.get('filaments')} filaments, {averaged})",
         f"  excess_length.stderr_thermal = {_num(el.get('stderr_thermal'), 'µm')}, "
         f"excess_length.stderr_ensemble = {_num(el.get('stderr_ensemble'), 'µm')}",
     ]
-    cv = summary.get("control_variate")
-    if cv is not None:
-        lines.append(
-            f"  control_variate.mean = {_num(cv['mean'], 'µm')} ± {_num(cv['stderr'], 'µm')} "
-            f"({cv['kind']}: ρ = {cv['correlation']:.3f}, variance_reduction = "
-            f"{cv['variance_reduction']:.3g}; {cv['pairs']} pairs, controls "
-            f"{cv['controls'] or 'exact mean'})"
-            if "error" not in cv
-            else f"  control_variate: {cv['error']}"
-        )
-    theory = summary.get("theory")
-    if theory is None:
-        lines.append("  theory: none for this scene (a potential, or T = 0)")
-    elif _REFERENCE_KEYS & theory.keys():
-        key = next(k for k in ("chain_scheme", "chain_implicit_euler") if k in theory)
-        scheme = f" ({theory['scheme']} scheme)" if "scheme" in theory else ""
-        lines.append(
-            f"  theory.{key} = {_num(theory[key], 'µm')}{scheme}: deviation "
-            f"{_dev(theory.get('deviation_in_stderr'))} (theory.deviation_in_stderr, in "
-            "units of excess_length.stderr_thermal)"
-        )
-        if "known_bias" in theory:
-            lines.append(f"  theory.known_bias: {theory['known_bias']}")
-        others = [
-            f"theory.{k} = {_num(theory[k], 'µm')}"
-            for k in ("chain_implicit_euler", "chain_gibbs", "continuum", "static")
-            if k in theory and k != key
-        ]
-        if others:
-            lines.append("  " + ", ".join(others))
-        if "mean_with_unresolved_modes" in el:
-            lines.append(
-                "  excess_length.mean_with_unresolved_modes = "
-                f"{_num(el['mean_with_unresolved_modes'], 'µm')} (+ the modes the mesh does "
-                "not carry, theory.unresolved_modes; compare with theory.continuum)"
-            )
+    if brownian:
+        lines += _control_variate(summary.get("control_variate"))
+        lines += _brownian_theory(summary.get("theory"))
     else:
-        lines.append(f"  theory: {theory.get('note') or theory.get('error') or 'none'}")
-    newton = _newton_line(summary.get("newton") or {})
-    if newton:
-        lines.append(newton)
-    if "potential_evaluation" in summary:
-        lines.append(f"  potential_evaluation = {summary['potential_evaluation']}")
-    bad = el.get("filaments_without_plateau", 0)
-    if bad:
-        steps = steps_for_plateau(summary.get("filaments", []), el.get("averaged_steps", 0))
-        more = (
-            f"; run at least ~{steps} averaged steps (time.steps − time.burn_in, now "
-            f"{el.get('averaged_steps')}; rough: {PLATEAU_FACTOR}·τ_int) to fix it"
-            if steps
+        lines += _equilibrium_theory(summary.get("theory") or {})
+    theory = summary.get("theory") or {}
+    if "mean_with_unresolved_modes" in el:
+        compare = (
+            f"; compare with theory.continuum = {_num(theory['continuum'], 'µm')}"
+            if "continuum" in theory
             else ""
         )
-        same = " (= excess_length.stderr)" if which == "stderr_thermal" else ""
+        lines.append(
+            "  excess_length.mean_with_unresolved_modes = "
+            f"{_num(el['mean_with_unresolved_modes'], 'µm')} (+ the modes the mesh does "
+            f"not carry, theory.unresolved_modes{compare})"
+        )
+    if brownian:
+        newton = _newton_line(summary.get("newton") or {})
+        if newton:
+            lines.append(newton)
+    else:
+        lines.append(_mixing_line(summary))
+    if "potential_evaluation" in summary:
+        lines.append(f"  potential_evaluation = {summary['potential_evaluation']}")
+    if not brownian:
+        lines += _rhat_warning(summary)
+    bad = el.get("filaments_without_plateau", 0)
+    if bad:
+        if brownian:
+            steps = steps_for_plateau(summary.get("filaments", []), el.get("averaged_steps", 0))
+            remedy = (
+                f"; run at least ~{steps} averaged steps (time.steps − time.burn_in, now "
+                f"{el.get('averaged_steps')}; rough: {PLATEAU_FACTOR}·τ_int) to fix it"
+                if steps
+                else ""
+            )
+            same = " (= excess_length.stderr)" if which == "stderr_thermal" else ""
+            also = " and theory.deviation_in_stderr are"
+        else:
+            remedy, same, also = "; raise sampling.samples", "", " is"
         lines.append(
             f"  WARNING excess_length.filaments_without_plateau = {bad} of "
             f"{el.get('filaments')}: their block-averaging error had not plateaued, so "
-            f"excess_length.stderr_thermal{same} and theory.deviation_in_stderr are "
-            f"unreliable (the error bar too small){more}"
+            f"excess_length.stderr_thermal{same}{also} unreliable (the error bar too "
+            f"small){remedy}"
         )
     return lines
+
+
+def _control_variate(cv: dict | None) -> list[str]:
+    if cv is None:
+        return []
+    return [
+        f"  control_variate.mean = {_num(cv['mean'], 'µm')} ± {_num(cv['stderr'], 'µm')} "
+        f"({cv['kind']}: ρ = {cv['correlation']:.3f}, variance_reduction = "
+        f"{cv['variance_reduction']:.3g}; {cv['pairs']} pairs, controls "
+        f"{cv['controls'] or 'exact mean'})"
+        if "error" not in cv
+        else f"  control_variate: {cv['error']}"
+    ]
+
+
+def _brownian_theory(theory: dict | None) -> list[str]:
+    """A Brownian run's references: the scheme's exact chain mean first."""
+    if theory is None:
+        return ["  theory: none for this scene (a potential, or T = 0)"]
+    if not _REFERENCE_KEYS & theory.keys():
+        return [f"  theory: {theory.get('note') or theory.get('error') or 'none'}"]
+    key = next(k for k in ("chain_scheme", "chain_implicit_euler") if k in theory)
+    scheme = f" ({theory['scheme']} scheme)" if "scheme" in theory else ""
+    lines = [
+        f"  theory.{key} = {_num(theory[key], 'µm')}{scheme}: deviation "
+        f"{_dev(theory.get('deviation_in_stderr'))} (theory.deviation_in_stderr, in "
+        "units of excess_length.stderr_thermal)"
+    ]
+    if "known_bias" in theory:
+        lines.append(f"  theory.known_bias: {theory['known_bias']}")
+    others = [
+        f"theory.{k} = {_num(theory[k], 'µm')}"
+        for k in ("chain_implicit_euler", "chain_gibbs", "continuum", "static")
+        if k in theory and k != key
+    ]
+    if others:
+        lines.append("  " + ", ".join(others))
+    return lines
+
+
+def _equilibrium_theory(theory: dict) -> list[str]:
+    if "chain_gibbs" not in theory:
+        return []
+    return [
+        f"  theory.chain_gibbs = {_num(theory['chain_gibbs'], 'µm')}: deviation "
+        f"{_dev(theory.get('deviation_in_stderr'))} (theory.deviation_in_stderr, in "
+        "units of excess_length.stderr_thermal)"
+    ]
+
+
+def _mixing_line(summary: dict) -> str:
+    acc, tau, rhat = summary["acceptance"], summary["tau_int"], summary["rhat"]
+    line = (
+        f"  acceptance.mean = {acc['mean']:.3f} (min {acc['min']:.3f}), tau_int.max = "
+        f"{_num(tau['max'])} proposals, rhat.max = {_num(rhat['max'])}"
+    )
+    swaps = summary.get("swap_acceptance")
+    if swaps:
+        line += f", swap_acceptance.min = {swaps['min']:.3f} ({summary['replicas']} replicas)"
+    return line
+
+
+def _rhat_warning(summary: dict) -> list[str]:
+    el, rhat = summary["excess_length"], summary["rhat"]
+    above = el.get("filaments_above_rhat", 0)
+    if not above:
+        return []
+    return [
+        f"  WARNING excess_length.filaments_above_rhat = {above} of {el.get('filaments')}: "
+        f"split R-hat above {rhat['warning_above']} (chains, or the halves of a chain, "
+        "disagree): the chains have not mixed, so ⟨ΔL⟩ and its error bar are not the "
+        "equilibrium's; more sampling.samples, sampling.replicas (tempering) or chains = 2"
+    ]
 
 
 def _newton_line(newton: dict) -> str:
@@ -209,66 +284,6 @@ def _athermal(summary: dict) -> list[str]:
     return lines
 
 
-def _equilibrium(summary: dict) -> list[str]:
-    """The equilibrium sampler's result: ⟨ΔL⟩, the references, its mixing diagnostics."""
-    el = summary["excess_length"]
-    which = "stderr_ensemble" if el.get("ensemble_samples", 0) > 1 else "stderr_thermal"
-    lines = [
-        f"  ⟨ΔL⟩ = {_num(el['mean'], 'µm')} ± {_num(el['stderr'], 'µm')}  "
-        f"(± is excess_length.stderr = {which}, over {el.get('ensemble_samples')} "
-        f"ensemble samples; {el.get('filaments')} filaments, "
-        f"{el.get('averaged_samples')} recorded proposals each)",
-        f"  excess_length.stderr_thermal = {_num(el.get('stderr_thermal'), 'µm')}, "
-        f"excess_length.stderr_ensemble = {_num(el.get('stderr_ensemble'), 'µm')}",
-    ]
-    theory = summary.get("theory") or {}
-    if "chain_gibbs" in theory:
-        lines.append(
-            f"  theory.chain_gibbs = {_num(theory['chain_gibbs'], 'µm')}: deviation "
-            f"{_dev(theory.get('deviation_in_stderr'))} (theory.deviation_in_stderr, in "
-            "units of excess_length.stderr_thermal)"
-        )
-    if "mean_with_unresolved_modes" in el:
-        compare = (
-            f"; compare with theory.continuum = {_num(theory['continuum'], 'µm')}"
-            if "continuum" in theory
-            else ""
-        )
-        lines.append(
-            "  excess_length.mean_with_unresolved_modes = "
-            f"{_num(el['mean_with_unresolved_modes'], 'µm')} (+ the modes the mesh does "
-            f"not carry, theory.unresolved_modes{compare})"
-        )
-    acc, tau, rhat = summary["acceptance"], summary["tau_int"], summary["rhat"]
-    line = (
-        f"  acceptance.mean = {acc['mean']:.3f} (min {acc['min']:.3f}), tau_int.max = "
-        f"{_num(tau['max'])} proposals, rhat.max = {_num(rhat['max'])}"
-    )
-    swaps = summary.get("swap_acceptance")
-    if swaps:
-        line += f", swap_acceptance.min = {swaps['min']:.3f} ({summary['replicas']} replicas)"
-    lines.append(line)
-    if "potential_evaluation" in summary:
-        lines.append(f"  potential_evaluation = {summary['potential_evaluation']}")
-    above = el.get("filaments_above_rhat", 0)
-    if above:
-        lines.append(
-            f"  WARNING excess_length.filaments_above_rhat = {above} of {el.get('filaments')}: "
-            f"split R-hat above {rhat['warning_above']} (chains, or the halves of a chain, "
-            "disagree): the chains have not mixed, so ⟨ΔL⟩ and its error bar are not the "
-            "equilibrium's; more sampling.samples, sampling.replicas (tempering) or chains = 2"
-        )
-    bad = el.get("filaments_without_plateau", 0)
-    if bad:
-        lines.append(
-            f"  WARNING excess_length.filaments_without_plateau = {bad} of "
-            f"{el.get('filaments')}: their block-averaging error had not plateaued, so "
-            "excess_length.stderr_thermal is unreliable (the error bar too small); raise "
-            "sampling.samples"
-        )
-    return lines
-
-
 def _static(summary: dict) -> list[str]:
     lines = []
     for i, f in enumerate(summary.get("filaments", [])):
@@ -290,14 +305,12 @@ def result_block(summary: dict, out) -> str:
         a, b = summary["slice"]
         head += f", systems {a}–{b - 1} only (a slice: merge the slices with fenics-filament merge)"
     lines = [head]
-    if mode == "brownian":
-        lines += _brownian(summary)
+    if mode in ("brownian", "equilibrium"):
+        lines += _ensemble_mean(summary)
     elif mode == "athermal":
         lines += _athermal(summary)
     elif mode == "static":
         lines += _static(summary)
-    elif mode == "equilibrium":
-        lines += _equilibrium(summary)
     for note in (summary.get("notes") or {}).values():
         lines.append(f"  note: {note}")
     wall = summary.get("wall_time")
