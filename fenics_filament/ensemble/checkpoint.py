@@ -5,7 +5,9 @@ Layout of a results folder ``out/`` (one per run, or per slice of systems):
 - ``systems/system_KKKK.json``: the finished system's result, with the
   fingerprint of the scene that made it (``--resume`` skips it);
 - ``checkpoint/system_KKKK.npz``: an unfinished Brownian system (state, next
-  step, ΔL so far, Newton statistics, fingerprint), written atomically;
+  step, the records of its observables so far, Newton statistics, fingerprint),
+  written atomically: ``series`` the ΔL series, ``record_NAME`` every other
+  record (`fenics_filament.physics.recorder`), ``records`` their names;
 - ``incomplete.json``: why a run stopped and which systems are finished;
 - ``summary.json``: only for a complete run.
 
@@ -13,6 +15,10 @@ The fingerprint is the sha256 of the scene as resolved without its
 ``output`` section (which may change between an interrupted run and its
 resumption). Every file write here is atomic: a temporary file, flushed to
 disk, then renamed, so a crash never leaves half a file.
+
+A checkpoint of an older fenics-filament that lacks a record the run keeps
+(a profile's time average would miss the steps before it) is refused by
+`check_resumable` with the cause named, before anything runs.
 """
 
 import hashlib
@@ -26,6 +32,7 @@ from fenics_filament.errors import SceneError
 from fenics_filament.io.output import write_json
 from fenics_filament.io.scene import Scene
 from fenics_filament.physics.overdamped import StepStatistics
+from fenics_filament.physics.recorder import BROWNIAN_OBSERVABLES, EXCESS_LENGTH
 from fenics_filament.physics.trajectory import Snapshot
 
 #: Files of a results folder that a new run would replace (globs relative to ``out``).
@@ -112,8 +119,11 @@ def _stored_scene(path: Path):
     return result.get("scene_fingerprint"), result.get("scene")
 
 
-def check_resumable(scene: Scene, out: Path) -> None:
-    """Raise SceneError unless every checkpoint and system result in ``out`` is ``scene``'s."""
+def check_resumable(scene: Scene, out: Path, observables=BROWNIAN_OBSERVABLES) -> None:
+    """Raise SceneError unless every checkpoint and system result in ``out`` is ``scene``'s.
+
+    A checkpoint must also hold the record of every one of ``observables``.
+    """
     fingerprint = scene_fingerprint(scene)
     out = Path(out)
     files = sorted((out / "checkpoint").glob("system_[0-9][0-9][0-9][0-9].npz")) + sorted(
@@ -129,6 +139,29 @@ def check_resumable(scene: Scene, out: Path) -> None:
                 f"({_changed_keys(stored_scene, scene)}); start a new --out or rerun "
                 "without --resume",
             )
+        if path.suffix == ".npz":
+            missing = [o.name for o in observables if o.name not in _stored_records(path)]
+            if missing:
+                raise SceneError(
+                    "--resume",
+                    f"checkpoint {path.name} in {path.parent} has no record of "
+                    f"{', '.join(missing)} (written by an older fenics-filament, which did not "
+                    "record it): its time average would miss the steps already taken; start "
+                    "a new --out or rerun without --resume",
+                )
+
+
+def _record_key(name: str) -> str:
+    """The npz key of a record: ``series`` for ΔL (as older checkpoints), else ``record_NAME``."""
+    return "series" if name == EXCESS_LENGTH.name else f"record_{name}"
+
+
+def _stored_records(path: Path) -> list[str]:
+    """The names of the records a checkpoint holds (an older one: ΔL only)."""
+    with np.load(path) as data:
+        if "records" in data.files:
+            return json.loads(str(data["records"]))
+        return [EXCESS_LENGTH.name] if "series" in data.files else []
 
 
 def save_checkpoint(path: Path, snap: Snapshot, k: int, scene: Scene) -> None:
@@ -149,12 +182,14 @@ def save_checkpoint(path: Path, snap: Snapshot, k: int, scene: Scene) -> None:
 
 def _write_checkpoint(tmp: Path, snap: Snapshot, k: int, scene: Scene) -> None:
     stats = snap.statistics.to_dict()
+    records = {_record_key(name): np.asarray(value) for name, value in snap.records.items()}
     with open(tmp, "wb") as f:
         np.savez(
             f,
             state=snap.state,
             step=snap.step,
-            series=np.asarray(snap.series),
+            **records,
+            records=json.dumps(list(snap.records)),
             stats=np.array([stats[name] for name in StepStatistics.counters()], dtype=np.int64),
             system=k,
             fingerprint=scene_fingerprint(scene),
@@ -165,10 +200,13 @@ def _write_checkpoint(tmp: Path, snap: Snapshot, k: int, scene: Scene) -> None:
 
 
 def load_checkpoint(path: Path) -> Snapshot:
+    """The snapshot stored by `save_checkpoint` (an older checkpoint: with its ΔL record only)."""
+    names = _stored_records(path)
     with np.load(path) as data:
-        names = StepStatistics.counters()
-        stats = StepStatistics.from_dict(dict(zip(names, data["stats"], strict=True)))
-        return Snapshot(data["state"].copy(), int(data["step"]), list(data["series"]), stats)
+        counters = StepStatistics.counters()
+        stats = StepStatistics.from_dict(dict(zip(counters, data["stats"], strict=True)))
+        records = {name: data[_record_key(name)].copy() for name in names}
+        return Snapshot(data["state"].copy(), int(data["step"]), records, stats)
 
 
 def save_result(path: Path, result: dict, scene: Scene) -> None:

@@ -48,6 +48,7 @@ from fenics_filament.physics.athermal import (
     system_result,
 )
 from fenics_filament.physics.overdamped import OverdampedStepper, StepFailure, StepStatistics
+from fenics_filament.physics.recorder import BROWNIAN_OBSERVABLES, EXCESS_LENGTH, Recorder
 from fenics_filament.physics.static import solve_static
 from fenics_filament.physics.trajectory import Trajectory
 from fenics_filament.potentials import brownian_evaluation, sample_field
@@ -180,7 +181,7 @@ class AthermalTask:
 # ---------------------------------------------------------------- Brownian
 
 #: HDF5 time series: units of each dataset (attribute ``units``).
-TIMESERIES_UNITS = {"excess_length": "um", "time": "s"}
+TIMESERIES_UNITS = {o.name: o.units for o in BROWNIAN_OBSERVABLES} | {"time": "s"}
 
 
 def brownian_stepper(
@@ -323,7 +324,9 @@ class BrownianTask:
         if self.coupling is not None:
             self.coupling.set_field(sample_field(self.potential, k))
         start_wall = time.perf_counter()
-        trajectory = Trajectory(stepper, k, scene.time.steps, start)
+        trajectory = Trajectory(
+            stepper, k, scene.time.steps, start, BROWNIAN_OBSERVABLES, scene.time.burn_in
+        )
         snap = ctx.checkpoint(k)
         if snap is not None:
             trajectory.restore(snap)
@@ -363,22 +366,17 @@ class BrownianTask:
         finally:
             if writer is not None:
                 writer.close()
-        result = self._finish(k, paths, np.array(trajectory.series), stepper.statistics, start_wall)
+        result = self._finish(k, paths, trajectory.recorder, stepper.statistics, start_wall)
         return result | controls
 
-    def _finish(self, k, paths, series, stats: StepStatistics, start_wall) -> dict:
+    def _finish(self, k, paths, recorder: Recorder, stats: StepStatistics, start_wall) -> dict:
+        """System ``k``'s result and files: every record written and reduced per name."""
         scene, system = self.scene, self._stepper.system
         dt, burn = scene.time.dt, scene.time.burn_in
+        series = recorder.series(EXCESS_LENGTH.name)
         paths["timeseries"].parent.mkdir(parents=True, exist_ok=True)
         with h5py.File(paths["timeseries"], "w") as h5:
-            for name, data in (
-                ("excess_length", series),
-                ("time", dt * np.arange(1, len(series) + 1)),
-            ):
-                h5.create_dataset(name, data=data).attrs["units"] = TIMESERIES_UNITS[name]
-            h5["excess_length"].attrs["description"] = (
-                "excess length -(u_x(L0) - u_x(0)) per filament after each step [steps x filaments]"
-            )
+            recorder.write(h5, dt)
             h5.attrs.update(
                 {
                     "system": k,
@@ -396,17 +394,15 @@ class BrownianTask:
             # The paper's Fig. 1 view of system 0 at the end of its run.
             (self.out / "field").mkdir(parents=True, exist_ok=True)
             write_field_outputs(self.coupling, self.out / "field")
-        filaments = [
-            {"system": k, "filament": i, **mean_and_error(series[burn:, i])}
-            for i in range(series.shape[1])
-        ]
+        observables = record_statistics(k, recorder, burn)
         newton = stats.to_dict()
         newton["backend"] = self._stepper.backend
         if self._stepper.backend_note is not None:
             newton["backend_note"] = self._stepper.backend_note
         return {
             "system": k,
-            "filaments": filaments,
+            "filaments": observables.pop(EXCESS_LENGTH.name),
+            "observables": observables,
             "final_excess_length": series[-1].tolist(),
             "newton": newton,
             "wall_time": time.perf_counter() - start_wall,
@@ -502,6 +498,76 @@ def control_variate_summary(results: list[dict], controls_only: list[dict], scen
     return out
 
 
+def record_statistics(k: int, recorder: Recorder, burn: int) -> dict:
+    """System ``k``'s records reduced per observable and filament (a JSON-ready dict).
+
+    A series: its mean after the first ``burn`` steps with the block-averaging
+    error (`mean_and_error`); a profile: its time average (``profile``, per
+    element), the arclength mean, min and max of it, and ``averaged_steps``.
+    """
+    out = {}
+    for o in recorder.observables:
+        if o.averaged:
+            mean = recorder.average(o.name)
+            rows = [None] * recorder.filaments if mean is None else mean
+            out[o.name] = [
+                {
+                    "system": k,
+                    "filament": i,
+                    "mean": float("nan") if row is None else float(np.mean(row)),
+                    "min": float("nan") if row is None else float(np.min(row)),
+                    "max": float("nan") if row is None else float(np.max(row)),
+                    "averaged_steps": recorder.averaged_steps,
+                    "profile": None if row is None else row.tolist(),
+                }
+                for i, row in enumerate(rows)
+            ]
+        else:
+            series = recorder.series(o.name)
+            out[o.name] = [
+                {"system": k, "filament": i, **mean_and_error(series[burn:, i])}
+                for i in range(series.shape[1])
+            ]
+    return out
+
+
+def combine_record(name: str, results: list[dict], scene: Scene) -> dict:
+    """The ensemble of the observable ``name`` over the systems' results (rank 0).
+
+    A series as ΔL (`filament_ensemble`); a profile: the ensemble mean and error of
+    the filaments' arclength means, and the smallest and largest value of any
+    filament's time-averaged profile. ``{"error": …}`` if a result has no record
+    of it (a system finished by an older fenics-filament).
+    """
+    observable = {o.name: o for o in BROWNIAN_OBSERVABLES}[name]
+    missing = [r["system"] for r in results if name not in r.get("observables", {})]
+    if missing:
+        return {
+            "error": f"systems {missing} have no {name} record (finished by an older "
+            "fenics-filament, which did not record it): rerun them for this entry",
+        }
+    by_system = [r["observables"][name] for r in results]
+    stats = filament_ensemble(by_system, scene.potential is not None)
+    spread = stats.pop("spread")
+    out = {"units": observable.units, "description": observable.description}
+    if observable.averaged:
+        filaments = [f for system in by_system for f in system]
+        out |= {
+            "mean": stats["mean"],
+            "stderr": stats["stderr_ensemble"],
+            "ensemble_samples": stats["ensemble_samples"],
+            "min": float(np.min([f["min"] for f in filaments])),
+            "max": float(np.max([f["max"] for f in filaments])),
+            "averaged_steps": filaments[0]["averaged_steps"],
+            "note": "mean: of the filaments' arclength-mean time averages (after burn-in); "
+            f"stderr: {spread}; min, max: of any filament's time-averaged profile "
+            "(systems/system_KKKK.json observables, timeseries/system_KKKK.h5)",
+        }
+    else:
+        out |= stats | {"note": f"after burn-in, as excess_length; stderr_ensemble: {spread}"}
+    return out
+
+
 def combine_brownian(results: list[dict], scene: Scene) -> dict:
     """Ensemble summary from the per-system results of a Brownian run (rank 0).
 
@@ -509,7 +575,8 @@ def combine_brownian(results: list[dict], scene: Scene) -> dict:
     ensemble error is the spread of the filament means. With one, the
     filaments of a system share its realisation of the potential, so the
     independent samples are the systems: the spread of the per-system means
-    (each the mean over that system's filaments): `filament_ensemble`.
+    (each the mean over that system's filaments). Every recorded observable
+    besides ΔL is combined by name into ``observables`` (`combine_record`).
     """
     el = filament_ensemble([r["filaments"] for r in results], scene.potential is not None)
     spread = el.pop("spread")
@@ -527,6 +594,11 @@ def combine_brownian(results: list[dict], scene: Scene) -> dict:
             "stderr_thermal; filaments_without_plateau: filaments whose block-averaging error "
             "had not plateaued (correlation time not short against the run: their stderr "
             "is too small)",
+        },
+        "observables": {
+            o.name: combine_record(o.name, results, scene)
+            for o in BROWNIAN_OBSERVABLES
+            if o is not EXCESS_LENGTH
         },
         "filaments": [f for r in results for f in r["filaments"]],
         "newton": total.to_dict(),
