@@ -17,8 +17,8 @@ resumption). Every file write here is atomic: a temporary file, flushed to
 disk, then renamed, so a crash never leaves half a file.
 
 A checkpoint of an older fenics-filament that lacks a record the run keeps
-(a profile's time average would miss the steps before it) is refused by
-`check_resumable` with the cause named, before anything runs.
+(e.g. ``axial_force``, whose time average would miss the steps before it) is
+refused by `check_resumable` with the cause named, before anything runs.
 """
 
 import hashlib

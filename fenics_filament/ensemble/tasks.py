@@ -52,6 +52,8 @@ from fenics_filament.physics.recorder import BROWNIAN_OBSERVABLES, EXCESS_LENGTH
 from fenics_filament.physics.static import solve_static
 from fenics_filament.physics.trajectory import Trajectory
 from fenics_filament.potentials import brownian_evaluation, sample_field
+from fenics_filament.theory import local_tension
+from fenics_filament.units import thermal_energy
 
 
 class Interrupted(Exception):
@@ -422,6 +424,12 @@ class BrownianTask:
         if self.potential is not None:
             summary["potential_evaluation"] = self.potential.evaluation
         try:  # after the whole run: a failing reference must never cost the summary
+            equipartition = local_tension_equipartition(results, self.scene)
+        except Exception as exc:  # noqa: BLE001
+            equipartition = {"error": f"local_tension_equipartition failed: {exc!r}"}
+        if equipartition is not None:
+            summary["equipartition"] = equipartition
+        try:
             reference = thermal_reference(self.scene)
         except Exception as exc:  # noqa: BLE001
             reference = {"error": f"thermal_reference failed: {exc!r}"}
@@ -565,6 +573,93 @@ def combine_record(name: str, results: list[dict], scene: Scene) -> dict:
         }
     else:
         out |= stats | {"note": f"after burn-in, as excess_length; stderr_ensemble: {spread}"}
+    return out
+
+
+#: Bands of sine modes n in which `local_tension_equipartition` sums the bending
+#: energy: those of theory.known_bias (the frozen-mode metric effect's bands).
+EQUIPARTITION_BANDS = ((1, 7), (8, 20), (21, 60), (61, None))
+
+
+def local_tension_equipartition(results: list[dict], scene: Scene) -> dict | None:
+    r"""The bending energy of the sine-mode bands at the recorded N(s), beside uniform τ.
+
+    Per filament, from its time-averaged axial force profile N(s) (the
+    ``axial_force`` record), the sine-mode bending energies of the harmonic
+    pinned filament, ``local_tension`` (κ∂⁴ − ∂(N∂),
+    `fenics_filament.theory.local_tension.tension_operator_equipartition`), and
+    their slowly-varying approximation ``local_average`` = Σ (kT/2)⟨κz²/(κz² + N(s))⟩,
+    summed per band (`EQUIPARTITION_BANDS`, up to the mesh's elements − 1) and
+    averaged over the ensemble (stderr: the spread of the independent samples);
+    ``uniform_tension`` = Σ (kT/2) κz²/(κz² + τ). None without a record or at
+    T = 0; a note for supports other than pinned–roller (no sine modes) or a
+    profile under which the filament buckles.
+    """
+    if scene.environment.temperature == 0 or not results:
+        return None
+    name = "axial_force"
+    if any(name not in r.get("observables", {}) for r in results):
+        return None
+    left, right = scene.supports.left, scene.supports.right
+    if not (left.type == "pinned" and right.type == "roller"):
+        return {"note": f"sine modes need pinned ends: none for {left.type}–{right.type}"}
+    f = scene.filament
+    kT = thermal_energy(scene.environment.temperature)
+    top = f.elements - 1
+    bands = [(a, min(b or top, top)) for a, b in EQUIPARTITION_BANDS if a <= top]
+    modes = np.arange(1, top + 1)
+    per_band = {"local_tension": [], "local_average": []}
+    try:
+        for r in results:
+            rows = {key: [] for key in per_band}
+            for filament in r["observables"][name]:
+                N = np.asarray(filament["profile"], dtype=float)
+                energies = {
+                    "local_tension": local_tension.tension_operator_equipartition(
+                        N, modes, f.length, f.bending_stiffness, kT
+                    ),
+                    "local_average": local_tension.local_average_equipartition(
+                        N, modes, f.length, f.bending_stiffness, kT
+                    ),
+                }
+                for key, e in energies.items():
+                    rows[key].append([float(np.sum(e[a - 1 : b])) for a, b in bands])
+            for key in per_band:
+                per_band[key].append(np.array(rows[key]))
+    except (ValueError, TypeError) as exc:
+        return {"note": f"no local-tension equipartition: {exc}"}
+    out = {"bands": [list(b) for b in bands], "units": "pN um"}
+    tau = scene.end_tension
+    if tau is not None and tau > 0:
+        uniform = local_tension.uniform_tension_equipartition(
+            modes, f.length, f.bending_stiffness, tau, kT
+        )
+        out["uniform_tension"] = [float(np.sum(uniform[a - 1 : b])) for a, b in bands]
+    for key, values in per_band.items():
+        columns = [
+            filament_ensemble(
+                [[{"mean": v[i], "stderr": float("nan")} for v in system] for system in values],
+                scene.potential is not None,
+            )
+            for i in range(len(bands))
+        ]
+        out[key] = {
+            "mean": [c["mean"] for c in columns],
+            "stderr": [c["stderr_ensemble"] for c in columns],
+        }
+    if "uniform_tension" in out:
+        out["local_tension_ratio"] = [
+            m / u for m, u in zip(out["local_tension"]["mean"], out["uniform_tension"], strict=True)
+        ]
+    out["note"] = (
+        "bending energy summed over the sine modes n of each band [a, b]: local_tension the "
+        "harmonic pinned filament in each filament's time-averaged axial force N(s) "
+        "(observables.axial_force: modes of kappa d^4 - d(N d)), local_average its "
+        "slowly-varying limit sum (kT/2) <kappa z^2 / (kappa z^2 + N(s))>_s, uniform_tension "
+        "sum (kT/2) kappa z^2 / (kappa z^2 + tau); means over the ensemble, stderr the spread "
+        "of the independent samples; the potential's own curvature is not in them "
+        "(docs/output.md)"
+    )
     return out
 
 

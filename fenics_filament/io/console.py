@@ -12,6 +12,8 @@ an error bar is:
   reference ``theory.chain_scheme`` (older summaries:
   ``theory.chain_implicit_euler``) is ``theory.deviation_in_stderr``, in
   units of ``excess_length.stderr_thermal``, as the summary computes it;
+  the recorded axial force (``observables.axial_force``) and the bending
+  energy at it against uniform τ per band (``equipartition.local_tension_ratio``);
 - equilibrium: the same ⟨ΔL⟩ block (one function for both), against
   ``theory.chain_gibbs``, with the sampler's mixing diagnostics;
 - athermal: ``ensemble.mean`` ± ``ensemble.standard_error`` and
@@ -128,6 +130,7 @@ def _ensemble_mean(summary: dict) -> list[str]:
         newton = _newton_line(summary.get("newton") or {})
         if newton:
             lines.append(newton)
+        lines += _equipartition_lines(summary)
     else:
         lines.append(_mixing_line(summary))
     if "potential_evaluation" in summary:
@@ -203,6 +206,29 @@ def _equilibrium_theory(theory: dict) -> list[str]:
         f"{_dev(theory.get('deviation_in_stderr'))} (theory.deviation_in_stderr, in "
         "units of excess_length.stderr_thermal)"
     ]
+
+
+def _equipartition_lines(summary: dict) -> list[str]:
+    """The recorded axial force and the bending energy at it, beside uniform τ."""
+    lines = []
+    force = (summary.get("observables") or {}).get("axial_force")
+    if force is not None and "error" not in force:
+        lines.append(
+            f"  observables.axial_force.mean = {_num(force['mean'], 'pN')} ± "
+            f"{_num(force['stderr'], 'pN')} (time-averaged EA Γ1, min {_num(force['min'])}, "
+            f"max {_num(force['max'])} pN along any filament)"
+        )
+    e = summary.get("equipartition") or {}
+    if "local_tension_ratio" in e:
+        bands = ", ".join(
+            f"n = {a}–{b}: {r:.4f}"
+            for (a, b), r in zip(e["bands"], e["local_tension_ratio"], strict=True)
+        )
+        lines.append(
+            "  equipartition.local_tension_ratio (bending energy at the recorded N(s) / at "
+            f"uniform τ): {bands}"
+        )
+    return lines
 
 
 def _mixing_line(summary: dict) -> str:

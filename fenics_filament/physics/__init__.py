@@ -4,5 +4,6 @@
 - `athermal`: equilibrium in one potential realisation;
 - `overdamped`: one time step, substeps, thermal loads;
 - `noise`: the reproducible Wiener increments;
-- `trajectory`: the time loop of one system.
+- `trajectory`: the time loop of one system;
+- `recorder`: the observables a trajectory records (named, with units).
 """

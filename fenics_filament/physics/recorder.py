@@ -22,7 +22,13 @@ result and the ensemble combination handle every observable by name.
 
 The observables of a Brownian run:
 
-- `EXCESS_LENGTH`: ΔL = −(u_x(L0) − u_x(0)) per filament (docs/conventions.md).
+- `EXCESS_LENGTH`: ΔL = −(u_x(L0) − u_x(0)) per filament (docs/conventions.md);
+- `AXIAL_FORCE`: the section's axial force `N_e = EA\,\Gamma_{1,e}` of every
+  element, `\Gamma_1 = \mathbf r'\cdot\mathbf t_1 - 1` at the element's one-point
+  rule (forms/reissner.py), time-averaged. One step's `EA\,\Gamma_1` carries
+  that step's axial fluctuation–dissipation noise (docs/dynamics.md, Eq. (D19)
+  and below); its long time average is the mean axial force the soft modes feel,
+  N(s) of the local-tension equipartition (`fenics_filament.theory.local_tension`).
 """
 
 from collections.abc import Callable
@@ -51,8 +57,57 @@ class Observable:
     coordinates: Callable | None = None
 
 
+class FilamentElements:
+    """Index arrays of the elements of every filament of a system, ordered along s.
+
+    Filaments lie along x at distinct heights (`Filament.line_y`); node j of
+    filament i is ``nodes[i, j]`` (a row of ``system.node_coordinates``).
+    """
+
+    def __init__(self, system):
+        X = system.node_coordinates
+        f = system.filament
+        rows = []
+        for i in range(f.count):
+            mine = np.flatnonzero(np.isclose(X[:, 1], f.line_y(i)))
+            rows.append(mine[np.argsort(X[mine, 0])])
+        self.nodes = np.array(rows)  # (filaments, nodes)
+        self.dofs = system.node_dofs[self.nodes]  # (filaments, nodes, 3): u_x, u_y, θ
+        x = X[self.nodes, 0]
+        self.h = np.diff(x, axis=1)  # element lengths (filaments, elements)
+        self.midpoints = 0.5 * (x[:, 1:] + x[:, :-1]) - f.origin[0]
+
+
 def _excess_length_probe(system):
     return system.excess_length
+
+
+def _axial_force_probe(system):
+    r"""`EA\,\Gamma_1` per element: `\Gamma_1 = (1 + u_x')\cos\theta_m + u_y'\sin\theta_m - 1`.
+
+    P1 elements, one-point rule: `u'` constant on the element, `\theta_m` the
+    mean of its nodal rotations. Computed as `EA\,(\Delta x\cos\theta_m + \Delta
+    y\sin\theta_m - h)/h` with `\Delta x = h + \Delta u_x`, `\Delta y = \Delta
+    u_y` the element's chord: rounding leaves an absolute error of a few
+    `10^{-16} EA` (5e-11 pN for the paper's filament).
+    """
+    elements = FilamentElements(system)
+    index = np.ascontiguousarray(np.moveaxis(elements.dofs, -1, 0))  # (3, filaments, nodes)
+    h = elements.h
+    EA = system.EA
+
+    def measure():
+        ux, uy, theta = system.w.x.array[index]
+        theta_m = 0.5 * (theta[:, 1:] + theta[:, :-1])
+        dx = h + (ux[:, 1:] - ux[:, :-1])
+        dy = uy[:, 1:] - uy[:, :-1]
+        return float(EA.value) * ((dx * np.cos(theta_m) + dy * np.sin(theta_m) - h) / h)
+
+    return measure
+
+
+def _element_arclength(system):
+    return FilamentElements(system).midpoints[0]
 
 
 EXCESS_LENGTH = Observable(
@@ -62,8 +117,19 @@ EXCESS_LENGTH = Observable(
     _excess_length_probe,
 )
 
+AXIAL_FORCE = Observable(
+    "axial_force",
+    "pN",
+    "axial section force EA Gamma_1 per element, averaged over the steps after burn-in "
+    "[filaments x elements]",
+    _axial_force_probe,
+    averaged=True,
+    axis=("element_arclength", "um"),
+    coordinates=_element_arclength,
+)
+
 #: What every Brownian run records.
-BROWNIAN_OBSERVABLES = (EXCESS_LENGTH,)
+BROWNIAN_OBSERVABLES = (EXCESS_LENGTH, AXIAL_FORCE)
 
 
 class MissingRecord(ValueError):
