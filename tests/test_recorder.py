@@ -24,7 +24,11 @@ from dolfinx import fem
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble import checkpoint as store
 from fenics_filament.ensemble.runner import run_scene
-from fenics_filament.ensemble.tasks import brownian_stepper, combine_brownian
+from fenics_filament.ensemble.tasks import (
+    brownian_stepper,
+    combine_brownian,
+    local_tension_equipartition,
+)
 from fenics_filament.errors import SceneError
 from fenics_filament.fe.linearisation import QuasiStaticBalance
 from fenics_filament.fe.system import FilamentSystem
@@ -39,6 +43,8 @@ from fenics_filament.physics.recorder import (
     Observable,
 )
 from fenics_filament.physics.trajectory import Snapshot, Trajectory
+from fenics_filament.theory import local_tension as lt
+from fenics_filament.units import thermal_energy
 
 TAU = 1.0  # pN
 
@@ -226,3 +232,35 @@ def test_a_run_records_the_axial_force_and_quotes_the_local_tension_equipartitio
     text = result_block(summary, "out")
     assert "observables.axial_force.mean = " in text
     assert "equipartition.local_tension_ratio" in text and "n = 8–11: " in text
+
+
+def test_the_equipartition_of_a_potential_run_is_spread_over_systems():
+    """Filaments of a system share its realisation: the local-tension sums' samples are
+    the system means. Uniform profiles N = τ_k per filament: each band's mean is the mean of
+    the closed forms, its stderr the spread of the per-system means."""
+    scene = _scene(elements=12)
+    with_potential = scene.__class__(**{**scene.__dict__, "potential": object()})
+    tensions = [[0.5, 0.6], [1.0, 1.2], [2.0, 2.5]]
+    results = [
+        {
+            "system": k,
+            "observables": {
+                "axial_force": [{"profile": [tau] * 12} for tau in pair],
+            },
+        }
+        for k, pair in enumerate(tensions)
+    ]
+    e = local_tension_equipartition(results, with_potential)
+    f, kT = scene.filament, thermal_energy(scene.environment.temperature)
+    modes = np.arange(1, 12)
+
+    def band(tau, a, b):
+        energies = lt.uniform_tension_equipartition(modes, f.length, f.bending_stiffness, tau, kT)
+        return np.sum(energies[a - 1 : b])
+
+    for j, (a, b) in enumerate(e["bands"]):
+        values = np.array([[band(tau, a, b) for tau in pair] for pair in tensions])
+        assert e["local_tension"]["mean"][j] == pytest.approx(values.mean(), rel=1e-10)
+        spread = np.std(values.mean(axis=1), ddof=1) / np.sqrt(3)
+        assert e["local_tension"]["stderr"][j] == pytest.approx(spread, rel=1e-8)
+        assert e["uniform_tension"][j] == pytest.approx(band(TAU, a, b), rel=1e-14)
