@@ -32,7 +32,11 @@ from fenics_filament.analysis.references import (
     thermal_reference,
     unresolved_modes,
 )
-from fenics_filament.analysis.statistics import ensemble_statistics, mean_and_error
+from fenics_filament.analysis.statistics import (
+    ensemble_statistics,
+    filament_ensemble,
+    mean_and_error,
+)
 from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.system import FilamentSystem, filament_results
 from fenics_filament.io.field_output import write_field_outputs
@@ -44,10 +48,13 @@ from fenics_filament.physics.athermal import (
     system_result,
 )
 from fenics_filament.physics.overdamped import OverdampedStepper, StepFailure, StepStatistics
+from fenics_filament.physics.recorder import BROWNIAN_OBSERVABLES, EXCESS_LENGTH, Recorder
 from fenics_filament.physics.static import solve_static
 from fenics_filament.physics.trajectory import Trajectory
 from fenics_filament.plan import RunPlan, as_plan, resolve
 from fenics_filament.potentials import brownian_evaluation, sample_field  # noqa: F401
+from fenics_filament.theory import local_tension
+from fenics_filament.units import thermal_energy
 
 
 class Interrupted(Exception):
@@ -180,7 +187,7 @@ class AthermalTask:
 # ---------------------------------------------------------------- Brownian
 
 #: HDF5 time series: units of each dataset (attribute ``units``).
-TIMESERIES_UNITS = {"excess_length": "um", "time": "s"}
+TIMESERIES_UNITS = {o.name: o.units for o in BROWNIAN_OBSERVABLES} | {"time": "s"}
 
 
 def brownian_stepper(
@@ -336,7 +343,9 @@ class BrownianTask:
         if self.coupling is not None:
             self.coupling.set_field(sample_field(self.potential, k))
         start_wall = time.perf_counter()
-        trajectory = Trajectory(stepper, k, scene.time.steps, start)
+        trajectory = Trajectory(
+            stepper, k, scene.time.steps, start, BROWNIAN_OBSERVABLES, scene.time.burn_in
+        )
         snap = ctx.checkpoint(k)
         if snap is not None:
             trajectory.restore(snap)
@@ -376,22 +385,17 @@ class BrownianTask:
         finally:
             if writer is not None:
                 writer.close()
-        result = self._finish(k, paths, np.array(trajectory.series), stepper.statistics, start_wall)
+        result = self._finish(k, paths, trajectory.recorder, stepper.statistics, start_wall)
         return result | controls
 
-    def _finish(self, k, paths, series, stats: StepStatistics, start_wall) -> dict:
+    def _finish(self, k, paths, recorder: Recorder, stats: StepStatistics, start_wall) -> dict:
+        """System ``k``'s result and files: every record written and reduced per name."""
         scene, system = self.scene, self._stepper.system
         dt, burn = scene.time.dt, scene.time.burn_in
+        series = recorder.series(EXCESS_LENGTH.name)
         paths["timeseries"].parent.mkdir(parents=True, exist_ok=True)
         with h5py.File(paths["timeseries"], "w") as h5:
-            for name, data in (
-                ("excess_length", series),
-                ("time", dt * np.arange(1, len(series) + 1)),
-            ):
-                h5.create_dataset(name, data=data).attrs["units"] = TIMESERIES_UNITS[name]
-            h5["excess_length"].attrs["description"] = (
-                "excess length -(u_x(L0) - u_x(0)) per filament after each step [steps x filaments]"
-            )
+            recorder.write(h5, dt)
             h5.attrs.update(
                 {
                     "system": k,
@@ -409,17 +413,15 @@ class BrownianTask:
             # The paper's Fig. 1 view of system 0 at the end of its run.
             (self.out / "field").mkdir(parents=True, exist_ok=True)
             write_field_outputs(self.coupling, self.out / "field")
-        filaments = [
-            {"system": k, "filament": i, **mean_and_error(series[burn:, i])}
-            for i in range(series.shape[1])
-        ]
+        observables = record_statistics(k, recorder, burn)
         newton = stats.to_dict()
         newton["backend"] = self._stepper.backend
         if self._stepper.backend_note is not None:
             newton["backend_note"] = self._stepper.backend_note
         return {
             "system": k,
-            "filaments": filaments,
+            "filaments": observables.pop(EXCESS_LENGTH.name),
+            "observables": observables,
             "final_excess_length": series[-1].tolist(),
             "newton": newton,
             "wall_time": time.perf_counter() - start_wall,
@@ -439,6 +441,12 @@ class BrownianTask:
         if self.potential is not None:
             summary["potential_evaluation"] = self.potential.evaluation
         try:  # after the whole run: a failing reference must never cost the summary
+            equipartition = local_tension_equipartition(results, self.scene)
+        except Exception as exc:  # noqa: BLE001
+            equipartition = {"error": f"local_tension_equipartition failed: {exc!r}"}
+        if equipartition is not None:
+            summary["equipartition"] = equipartition
+        try:
             reference = thermal_reference(self.plan)
         except Exception as exc:  # noqa: BLE001
             reference = {"error": f"thermal_reference failed: {exc!r}"}
@@ -454,17 +462,28 @@ class BrownianTask:
             )
         if reference is not None:
             summary["theory"] = reference
-        try:
-            unresolved = unresolved_modes(
-                self.plan, reference if self.scene.potential is None else None
-            )
-        except Exception as exc:  # noqa: BLE001
-            unresolved = {"error": f"unresolved_modes failed: {exc!r}"}
-        if unresolved is not None and "correction" in unresolved:
-            summary.setdefault("theory", {})["unresolved_modes"] = unresolved
-            el = summary["excess_length"]
-            el["mean_with_unresolved_modes"] = el["mean"] + unresolved["correction"]
-        return summary
+        return add_unresolved_modes(summary, self.plan, reference)
+
+
+def add_unresolved_modes(summary: dict, plan: RunPlan | Scene, reference: dict | None) -> dict:
+    """``summary`` with ``theory.unresolved_modes``, ``excess_length.mean_with_unresolved_modes``.
+
+    Where `unresolved_modes` has a correction for ``plan`` (a plan or a scene; ``reference``: its
+    `thermal_reference` without a potential, if made); never raises (a failure is
+    recorded as ``{"error": …}`` and nothing is added).
+    """
+    try:
+        scene = plan.scene if isinstance(plan, RunPlan) else plan
+        unresolved = unresolved_modes(
+            plan, reference if scene.potential is None and reference else None
+        )
+    except Exception as exc:  # noqa: BLE001
+        unresolved = {"error": f"unresolved_modes failed: {exc!r}"}
+    if unresolved is not None and "correction" in unresolved:
+        summary.setdefault("theory", {})["unresolved_modes"] = unresolved
+        el = summary["excess_length"]
+        el["mean_with_unresolved_modes"] = el["mean"] + unresolved["correction"]
+    return summary
 
 
 def control_variate_summary(results: list[dict], controls_only: list[dict], scene: Scene) -> dict:
@@ -505,6 +524,163 @@ def control_variate_summary(results: list[dict], controls_only: list[dict], scen
     return out
 
 
+def record_statistics(k: int, recorder: Recorder, burn: int) -> dict:
+    """System ``k``'s records reduced per observable and filament (a JSON-ready dict).
+
+    A series: its mean after the first ``burn`` steps with the block-averaging
+    error (`mean_and_error`); a profile: its time average (``profile``, per
+    element), the arclength mean, min and max of it, and ``averaged_steps``.
+    """
+    out = {}
+    for o in recorder.observables:
+        if o.averaged:
+            mean = recorder.average(o.name)
+            rows = [None] * recorder.filaments if mean is None else mean
+            out[o.name] = [
+                {
+                    "system": k,
+                    "filament": i,
+                    "mean": float("nan") if row is None else float(np.mean(row)),
+                    "min": float("nan") if row is None else float(np.min(row)),
+                    "max": float("nan") if row is None else float(np.max(row)),
+                    "averaged_steps": recorder.averaged_steps,
+                    "profile": None if row is None else row.tolist(),
+                }
+                for i, row in enumerate(rows)
+            ]
+        else:
+            series = recorder.series(o.name)
+            out[o.name] = [
+                {"system": k, "filament": i, **mean_and_error(series[burn:, i])}
+                for i in range(series.shape[1])
+            ]
+    return out
+
+
+def combine_record(name: str, results: list[dict], scene: Scene) -> dict:
+    """The ensemble of the observable ``name`` over the systems' results (rank 0).
+
+    A series as ΔL (`filament_ensemble`); a profile: the ensemble mean and error of
+    the filaments' arclength means, and the smallest and largest value of any
+    filament's time-averaged profile. ``{"error": …}`` if a result has no record
+    of it (a system finished by an older fenics-filament).
+    """
+    observable = {o.name: o for o in BROWNIAN_OBSERVABLES}[name]
+    missing = [r["system"] for r in results if name not in r.get("observables", {})]
+    if missing:
+        return {
+            "error": f"systems {missing} have no {name} record (finished by an older "
+            "fenics-filament, which did not record it): rerun them for this entry",
+        }
+    by_system = [r["observables"][name] for r in results]
+    stats = filament_ensemble(by_system, scene.potential is not None)
+    spread = stats.pop("spread")
+    out = {"units": observable.units, "description": observable.description}
+    if observable.averaged:
+        filaments = [f for system in by_system for f in system]
+        out |= {
+            "mean": stats["mean"],
+            "stderr": stats["stderr_ensemble"],
+            "ensemble_samples": stats["ensemble_samples"],
+            "min": float(np.min([f["min"] for f in filaments])),
+            "max": float(np.max([f["max"] for f in filaments])),
+            "averaged_steps": filaments[0]["averaged_steps"],
+            "note": "mean: of the filaments' arclength-mean time averages (after burn-in); "
+            f"stderr: {spread}; min, max: of any filament's time-averaged profile "
+            "(systems/system_KKKK.json observables, timeseries/system_KKKK.h5)",
+        }
+    else:
+        out |= stats | {"note": f"after burn-in, as excess_length; stderr_ensemble: {spread}"}
+    return out
+
+
+#: Bands of sine modes n in which `local_tension_equipartition` sums the bending
+#: energy: those of theory.known_bias (the frozen-mode metric effect's bands).
+EQUIPARTITION_BANDS = ((1, 7), (8, 20), (21, 60), (61, None))
+
+
+def local_tension_equipartition(results: list[dict], scene: Scene) -> dict | None:
+    r"""The bending energy of the sine-mode bands at the recorded N(s), beside uniform τ.
+
+    Per filament, from its time-averaged axial force profile N(s) (the
+    ``axial_force`` record), the sine-mode bending energies of the harmonic
+    pinned filament, ``local_tension`` (κ∂⁴ − ∂(N∂),
+    `fenics_filament.theory.local_tension.tension_operator_equipartition`), and
+    their slowly-varying approximation ``local_average`` = Σ (kT/2)⟨κz²/(κz² + N(s))⟩,
+    summed per band (`EQUIPARTITION_BANDS`, up to the mesh's elements − 1) and
+    averaged over the ensemble (stderr: the spread of the independent samples);
+    ``uniform_tension`` = Σ (kT/2) κz²/(κz² + τ). None without a record or at
+    T = 0; a note for supports other than pinned–roller (no sine modes) or a
+    profile under which the filament buckles.
+    """
+    if scene.environment.temperature == 0 or not results:
+        return None
+    name = "axial_force"
+    if any(name not in r.get("observables", {}) for r in results):
+        return None
+    left, right = scene.supports.left, scene.supports.right
+    if not (left.type == "pinned" and right.type == "roller"):
+        return {"note": f"sine modes need pinned ends: none for {left.type}–{right.type}"}
+    f = scene.filament
+    kT = thermal_energy(scene.environment.temperature)
+    top = f.elements - 1
+    bands = [(a, min(b or top, top)) for a, b in EQUIPARTITION_BANDS if a <= top]
+    modes = np.arange(1, top + 1)
+    per_band = {"local_tension": [], "local_average": []}
+    try:
+        for r in results:
+            rows = {key: [] for key in per_band}
+            for filament in r["observables"][name]:
+                N = np.asarray(filament["profile"], dtype=float)
+                energies = {
+                    "local_tension": local_tension.tension_operator_equipartition(
+                        N, modes, f.length, f.bending_stiffness, kT
+                    ),
+                    "local_average": local_tension.local_average_equipartition(
+                        N, modes, f.length, f.bending_stiffness, kT
+                    ),
+                }
+                for key, e in energies.items():
+                    rows[key].append([float(np.sum(e[a - 1 : b])) for a, b in bands])
+            for key in per_band:
+                per_band[key].append(np.array(rows[key]))
+    except (ValueError, TypeError) as exc:
+        return {"note": f"no local-tension equipartition: {exc}"}
+    out = {"bands": [list(b) for b in bands], "units": "pN um"}
+    tau = scene.end_tension
+    if tau is not None and tau > 0:
+        uniform = local_tension.uniform_tension_equipartition(
+            modes, f.length, f.bending_stiffness, tau, kT
+        )
+        out["uniform_tension"] = [float(np.sum(uniform[a - 1 : b])) for a, b in bands]
+    for key, values in per_band.items():
+        columns = [
+            filament_ensemble(
+                [[{"mean": v[i], "stderr": float("nan")} for v in system] for system in values],
+                scene.potential is not None,
+            )
+            for i in range(len(bands))
+        ]
+        out[key] = {
+            "mean": [c["mean"] for c in columns],
+            "stderr": [c["stderr_ensemble"] for c in columns],
+        }
+    if "uniform_tension" in out:
+        out["local_tension_ratio"] = [
+            m / u for m, u in zip(out["local_tension"]["mean"], out["uniform_tension"], strict=True)
+        ]
+    out["note"] = (
+        "bending energy summed over the sine modes n of each band [a, b]: local_tension the "
+        "harmonic pinned filament in each filament's time-averaged axial force N(s) "
+        "(observables.axial_force: modes of kappa d^4 - d(N d)), local_average its "
+        "slowly-varying limit sum (kT/2) <kappa z^2 / (kappa z^2 + N(s))>_s, uniform_tension "
+        "sum (kT/2) kappa z^2 / (kappa z^2 + tau); means over the ensemble, stderr the spread "
+        "of the independent samples; the potential's own curvature is not in them "
+        "(docs/output.md)"
+    )
+    return out
+
+
 def combine_brownian(results: list[dict], scene: Scene) -> dict:
     """Ensemble summary from the per-system results of a Brownian run (rank 0).
 
@@ -512,33 +688,18 @@ def combine_brownian(results: list[dict], scene: Scene) -> dict:
     ensemble error is the spread of the filament means. With one, the
     filaments of a system share its realisation of the potential, so the
     independent samples are the systems: the spread of the per-system means
-    (each the mean over that system's filaments).
+    (each the mean over that system's filaments). Every recorded observable
+    besides ΔL is combined by name into ``observables`` (`combine_record`).
     """
-    filaments = [f for r in results for f in r["filaments"]]
-    means = np.array([f["mean"] for f in filaments])
-    thermal = np.sqrt(np.sum(np.array([f["stderr"] for f in filaments]) ** 2)) / len(means)
-    if scene.potential is not None:
-        samples = np.array([np.mean([f["mean"] for f in r["filaments"]]) for r in results])
-        spread = "spread of the per-system means (mean over a system's filaments, which share "
-        spread += "its potential realisation): thermal + disorder"
-    else:
-        samples = means
-        spread = "spread of the filament means (independent without a potential)"
-    n = len(samples)
-    ensemble = np.std(samples, ddof=1) / np.sqrt(n) if n > 1 else float("nan")
+    el = filament_ensemble([r["filaments"] for r in results], scene.potential is not None)
+    spread = el.pop("spread")
     total = StepStatistics()
     for r in results:
         total.add(StepStatistics.from_dict(r["newton"]))
     return {
         "mode": "brownian",
-        "excess_length": {
-            "mean": float(np.mean(means)),
-            "stderr": float(ensemble if n > 1 else thermal),
-            "stderr_thermal": float(thermal),
-            "stderr_ensemble": float(ensemble),
-            "filaments": len(means),
-            "ensemble_samples": n,
-            "filaments_without_plateau": sum(not f.get("plateau", False) for f in filaments),
+        "excess_length": el
+        | {
             "averaged_steps": scene.time.steps - scene.time.burn_in,
             "note": "after burn-in; stderr_thermal: block averaging of each filament's series "
             f"(time correlation), combined; stderr_ensemble: {spread}, over "
@@ -547,7 +708,12 @@ def combine_brownian(results: list[dict], scene: Scene) -> dict:
             "had not plateaued (correlation time not short against the run: their stderr "
             "is too small)",
         },
-        "filaments": filaments,
+        "observables": {
+            o.name: combine_record(o.name, results, scene)
+            for o in BROWNIAN_OBSERVABLES
+            if o is not EXCESS_LENGTH
+        },
+        "filaments": [f for r in results for f in r["filaments"]],
         "newton": total.to_dict(),
         "systems": [
             {"system": r["system"], "newton": r["newton"], "wall_time": r["wall_time"]}
