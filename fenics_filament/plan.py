@@ -15,12 +15,14 @@ is what a run of it uses, every default and every "auto" resolved:
 - ``scheme``, the time scheme object (`fenics_filament.schemes`);
 - ``tangent_step``, the rms thermal turn of the tangent per step, and the
   step-size guard it feeds (`check_step_size`);
-- ``backend``, the Newton backend of a time step.
+- ``backend``, the Newton backend a time step asks for (what each system ran, and why
+  not compiled where it fell back to SNES, is ``summary["newton"]["backend"]``).
 
 `resolve` runs before anything is built: ``fenics-filament run`` resolves its
 scene once (before the memory guard, before dolfinx is imported) and hands the
 plan to the estimate, the task, the stepper, the noise and the references;
-``fenics-filament check`` prints it. ``summary["resolved"]`` is `RunPlan.to_dict`.
+``fenics-filament check`` prints what of it a user sets by hand (the Newton step
+test, the resolved evaluation). ``summary["resolved"]`` is `RunPlan.to_dict`.
 """
 
 import dataclasses

@@ -14,6 +14,7 @@ import pytest
 from conftest import BROWNIAN_SCENE
 
 from fenics_filament import plan as plan_module
+from fenics_filament.errors import SceneError
 from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.plan import resolve
 from fenics_filament.potentials import sampling
@@ -99,7 +100,7 @@ def test_the_plan_is_what_the_stepper_steps():
     assert stepper.kT == plan.kT > 0
     assert plan.newton.xtol > scene.solver.xtol  # the thermal step test of the run
     stepper.step(0)
-    assert stepper.step_size == 0.003
+    assert float(stepper.dt.value) == plan.dt  # the (sub)step Constant after a whole step
 
 
 def test_the_step_guard_is_the_plans_and_names_time_dt():
@@ -112,7 +113,7 @@ def test_the_step_guard_is_the_plans_and_names_time_dt():
         "time": {"dt": 0.01, "steps": 100},
     }
     scene = scene_from_mapping(hot)
-    with pytest.raises(Exception, match=r"^time\.dt: "):
+    with pytest.raises(SceneError, match=r"^time\.dt: "):
         resolve(scene)
     hot["time"]["scheme"] = "implicit_euler"
     assert resolve(scene_from_mapping(hot)).scheme.step_guard is False
