@@ -18,8 +18,8 @@ the rest of the code used to branch on by name:
 - whether the step-size guard applies (``step_guard``) and the advice of a
   failed step (`failure_hint`).
 
-A new scheme is one class here (with its name in the scene's vocabulary,
-``io.scene.SCHEMES``), its exact reference, and one Lyapunov test
+A new scheme is one class here (listed in `SCHEME_CLASSES`, which is the
+vocabulary of ``time.scheme``), its exact reference, and one Lyapunov test
 (tests/test_schemes.py). The module imports no dolfinx: a scene is resolved
 (`fenics_filament.plan`) before dolfinx is loaded; the form methods take the
 `FilamentSystem` and the UFL objects they combine.

@@ -73,6 +73,13 @@ def boolean(value: Any, key: str) -> bool:
     return value
 
 
+def name(value: Any, key: str) -> str:
+    """A non-empty string (a name that a later step looks up, e.g. ``time.scheme``)."""
+    if not isinstance(value, str) or not value:
+        raise SceneError(key, f"must be a name (a non-empty string; got {value!r})")
+    return value
+
+
 def choice(value: Any, key: str, choices: tuple[str, ...]) -> str:
     if not isinstance(value, str) or value not in choices:
         raise SceneError(key, f"must be one of {', '.join(choices)} (got {value!r})")

@@ -9,7 +9,8 @@ from pathlib import Path
 import dolfinx_solver  # noqa: F401  (before dolfinx)
 
 from fenics_filament.ensemble.tasks import brownian_stepper
-from fenics_filament.io.scene import SCHEMES, scene_from_mapping
+from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.schemes import SCHEME_CLASSES
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
@@ -34,7 +35,7 @@ def test_the_documented_default_scheme_is_what_a_scene_without_one_runs():
     documented = documented_default_schemes()
     assert len(set(documented.values())) == 1, documented
     (default,) = set(documented.values())
-    assert default in SCHEMES
+    assert default in SCHEME_CLASSES
     scene = scene_from_mapping(
         {
             "filament": {"length": 2.0, "elements": 8},

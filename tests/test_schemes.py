@@ -17,8 +17,9 @@ import pytest
 import scipy.sparse
 
 from fenics_filament.ensemble.tasks import brownian_stepper
+from fenics_filament.errors import SceneError
 from fenics_filament.fe.linearisation import excess_length_hessian
-from fenics_filament.io.scene import SCHEMES, scene_from_mapping
+from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.plan import resolve
 from fenics_filament.schemes import SCHEME_CLASSES, time_scheme
 
@@ -38,18 +39,28 @@ def _plan(scheme):
     )
 
 
-def test_every_scene_scheme_is_one_class():
-    """The scene's vocabulary and the classes are the same set; each owns its Δt."""
-    assert set(SCHEME_CLASSES) == set(SCHEMES)
-    for name in SCHEMES:
+def test_every_scheme_is_one_class_and_an_unknown_one_is_refused_by_name():
+    """The classes are the vocabulary of ``time.scheme``; each owns its Δt. A scene
+    naming another scheme parses and is refused on ``time.scheme`` by `resolve`,
+    with the names it could have, before anything is built."""
+    for name in SCHEME_CLASSES:
         scheme = time_scheme(name, 0.25)
         assert scheme.name == name and scheme.dt == 0.25
-    assert [time_scheme(n, 1.0).step_guard for n in SCHEMES] == [
-        n != "implicit_euler" for n in SCHEMES
+    assert [time_scheme(n, 1.0).step_guard for n in SCHEME_CLASSES] == [
+        n != "implicit_euler" for n in SCHEME_CLASSES
     ]
+    typo = scene_from_mapping(
+        {
+            "filament": {"length": 2.0, "elements": 8},
+            "supports": {"right": {"type": "roller", "force": [1.0, 0.0]}},
+            "time": {"dt": 0.01, "steps": 2, "scheme": "implicit_euler_gibs"},
+        }
+    )
+    with pytest.raises(SceneError, match=r"^time\.scheme: must be one of implicit_euler_gibbs"):
+        resolve(typo)
 
 
-@pytest.mark.parametrize("name", SCHEMES)
+@pytest.mark.parametrize("name", list(SCHEME_CLASSES))
 def test_each_schemes_reference_is_what_its_linearised_step_samples(name):
     plan = _plan(name)
     stepper = brownian_stepper(plan, solver=plan.scene.solver)
@@ -66,7 +77,7 @@ def test_each_schemes_reference_is_what_its_linearised_step_samples(name):
     sparse = [scipy.sparse.csr_matrix(M) for M in (K, C, G)]
     reference = scheme.chain_reference(*sparse, kT)
     assert sampled == pytest.approx(reference, rel=1e-4)
-    for other in SCHEMES:  # the other references are not what this scheme samples
+    for other in SCHEME_CLASSES:  # the other references are not what this scheme samples
         value = time_scheme(other, DT).chain_reference(*sparse, kT)
         if time_scheme(other, DT).reference_name != scheme.reference_name:
             assert abs(value / sampled - 1) > 0.03, (other, value, sampled)

@@ -28,11 +28,6 @@ SUPPORT_TYPES = ("clamped", "pinned", "roller", "free")
 TANGENTS = ("mip", "consistent")
 #: Newton backends of a time step (fe/compiled.py; "snes" the reference and the fallback).
 BACKENDS = ("compiled", "snes")
-#: Time schemes (docs/dynamics.md): implicit Euler with the soft-stiffness thermal
-#: loads that make its stationary law Gibbs at any Δt (the default), the split
-#: midpoint (exact in law for the linearised chain, but its fast modes ring), and
-#: the paper's implicit Euler.
-SCHEMES = ("implicit_euler_gibbs", "midpoint", "implicit_euler")
 #: ``ensemble.control_variate`` (docs/variance_reduction.md): the control of each
 #: Brownian system in a potential — its realisation's static equilibrium at T = 0
 #: (its athermal twin) or its exact linear-response ΔL.
@@ -442,7 +437,9 @@ def scene_from_mapping(data: dict) -> Scene:
                 "dt": validate.positive,
                 "steps": validate.positive_integer,
                 "burn_in": validate.non_negative_integer,
-                "scheme": lambda v, k: validate.choice(v, k, SCHEMES),
+                # a name here; `plan.resolve` refuses one that is not a class of
+                # `fenics_filament.schemes` (the schemes' one list), before anything runs
+                "scheme": validate.name,
             },
         )
         if time.burn_in >= time.steps:
