@@ -209,15 +209,20 @@ def _equilibrium_theory(theory: dict) -> list[str]:
 
 
 def _equipartition_lines(summary: dict) -> list[str]:
-    """The recorded axial force and the bending energy at it, beside uniform τ."""
+    """Every recorded observable but ΔL, and the bending energy at the recorded N(s)."""
     lines = []
-    force = (summary.get("observables") or {}).get("axial_force")
-    if force is not None and "error" not in force:
-        lines.append(
-            f"  observables.axial_force.mean = {_num(force['mean'], 'pN')} ± "
-            f"{_num(force['stderr'], 'pN')} (time-averaged EA Γ1, min {_num(force['min'])}, "
-            f"max {_num(force['max'])} pN along any filament)"
-        )
+    for name, entry in (summary.get("observables") or {}).items():
+        if "error" in entry or "mean" not in entry:
+            continue
+        units = entry.get("units", "")
+        stderr = entry.get("stderr", entry.get("stderr_ensemble"))
+        line = f"  observables.{name}.mean = {_num(entry['mean'], units)}"
+        if stderr is not None:
+            line += f" ± {_num(stderr, units)}"
+        line += f" ({entry.get('description', name)}"
+        if "min" in entry:
+            line += f"; min {_num(entry['min'])}, max {_num(entry['max'])} {units} anywhere"
+        lines.append(line + ")")
     e = summary.get("equipartition") or {}
     if "local_tension_ratio" in e:
         bands = ", ".join(
