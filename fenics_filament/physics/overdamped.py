@@ -21,25 +21,21 @@ import warnings
 from dataclasses import asdict, dataclass
 
 import numpy as np
-import scipy.linalg
 import ufl
 from dolfinx import fem
 
 from fenics_filament.fe.compiled import CompiledBackendWarning, compiled_newton
 from fenics_filament.fe.coupling import PotentialCoupling
-from fenics_filament.fe.linearisation import QuasiStaticBalance, assembled
+from fenics_filament.fe.linearisation import assembled
 from fenics_filament.fe.newton import NewtonFailure, solve_checked
 from fenics_filament.fe.problem import fixed_dofs, free_dofs, overdamped_problem
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.forms import overdamped as forms_overdamped
 from fenics_filament.io.scene import Drag, Environment, Solver, drag_coefficients
-from fenics_filament.physics.fixman import FixmanChain, fixman_moments
+from fenics_filament.physics import step_noise
+from fenics_filament.physics.fixman import FixmanChain
 from fenics_filament.physics.noise import ThermalNoise
+from fenics_filament.physics.step_noise import COMPRESSION_SHEAR  # noqa: F401  (its home before)
 from fenics_filament.units import thermal_energy
-
-#: The shear stiffness a compressed element's K_soft borrows, in units of its |N_e|
-#: (Eq. (D19)): it keeps the element's negative string stiffness off its zig-zag.
-COMPRESSION_SHEAR = 2.0
 
 #: Thermal-load increments of the continuation retry of a failed solve.
 CONTINUATION_STAGES = 4
@@ -224,277 +220,36 @@ class OverdampedStepper:
         self.compiled, self.backend = compiled, "compiled"
 
     def set_reference_tension(self) -> None:
-        r"""`K_{soft}` of the soft-stiffness loads about the current state, Eq. (D19).
-
-        Bending, the string stiffness of the axial force `N_e` of every element
-        and, in a potential, the transverse curvature `k_{\perp,i} = \mathbf t_2
-        \cdot\nabla\nabla V\,\mathbf t_2` at the nodes. `N_e` is the
-        quasi-static axial force of the current shape
-        (`fenics_filament.fe.linearisation.QuasiStaticBalance`) where the
-        supports make the balance determinate (a free right end; pinned–roller),
-        else `EA\,\Gamma_1` of the current state — never the axial force of a
-        time step's solution. A run calls this at its start (the static equilibrium
-        of the end loads: `N_e = \tau` pinned–roller); in a potential
-        `set_stiffness_noise` calls it again at the start of every (sub)step,
-        since the potential's forces move with the shape.
-
-        Without a potential and with every `N_e \ge 0` the loads are drawn per
-        element (Eq. (D14)); otherwise (`banded_noise`) the step's whole
-        thermal impulse is drawn from a banded Cholesky factor of
-        `2k_BT\,h\,(C + \tfrac12 h K_{soft})`, in which a compressed element's
-        `K_{soft}` also carries the shear stiffness ``COMPRESSION_SHEAR`` ×
-        `|N_e|`. `compressed_elements` counts the elements with
-        `N_e < 0`.
-        """
-        if self._balance is None:
-            self._set_up_noise()
-        system = self.system
-        w = system.w.x.array
-        grad = None
-        if self.coupling is not None:
-            scale = float(self.coupling.scale.value)
-            _, grad, hess = self.coupling.field.evaluate(system.nodal_positions(w))
-            grad, hess = scale * grad, scale * hess
-            theta = w[self.th]
-            t2 = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
-            curvature = np.einsum("ni,nij,nj->n", t2, hess, t2)
-            self.transverse_curvature.x.array[:] = curvature[self._curvature_nodes]
-        if self._balance.determinate:
-            tension = self._balance.axial_force(w, grad)
-        else:
-            system.mip_base.x.array[:] = w
-            system.mip_step.x.array[:] = 0.0
-            system.update_section_forces()
-            tension = system.section_forces.x.array.reshape(-1, 2)[:, 0].copy()
-        if self._start_tension is None:  # what a run without the potential would sample
-            own = self._balance.axial_force(w) if self._balance.determinate else tension
-            self._start_tension = np.maximum(own, 0.0)
-            self._start_scale = np.sqrt(self.kT * self._start_tension / self._element_length)
-        self.compressed_elements = int(np.sum(tension < 0))
-        self.reference_tension.x.array[:] = tension
-        self._shear_weight.x.array[:] = COMPRESSION_SHEAR * np.maximum(-tension, 0.0)
-        self.banded_noise = self.coupling is not None or self.compressed_elements > 0
-        self._transverse_scale = np.sqrt(self.kT * np.maximum(tension, 0.0) / self._element_length)
-        if self._soft_form is None or self._soft_banded != self.banded_noise:
-            self._set_up_soft_form()
+        """`fenics_filament.physics.step_noise.set_reference_tension`."""
+        return step_noise.set_reference_tension(self)
 
     def _set_up_noise(self) -> None:
-        """The fixed pieces of the soft-stiffness noise: spaces, the balance (once)."""
-        system = self.system
-        moment, _ = self.stiffness_noise
-        S = moment.function_space
-        cell = ufl.TestFunction(S)
-        h = fem.assemble_vector(fem.form(cell * ufl.dx(domain=system.mesh))).array
-        self._element_length = h
-        self._moment_scale = np.sqrt(self.kT * system.filament.bending_stiffness / h)
-        self._balance = QuasiStaticBalance(system, S, self.node_weight)
-        self.reference_tension = fem.Function(S, name="reference_tension")
-        self._start_tension = None
-        self._shear_weight = fem.Function(S, name="compression_shear")
-        self.transverse_curvature, self._soft_form = None, None
-        if self.coupling is not None:
-            P1 = fem.functionspace(system.mesh, ("Lagrange", 1))
-            self.transverse_curvature = fem.Function(P1, name="transverse_curvature")
-            self._curvature_nodes = system.nodes_of(P1)
+        """`fenics_filament.physics.step_noise._set_up_noise`."""
+        return step_noise._set_up_noise(self)
 
     def _set_up_soft_form(self) -> None:
-        """K_soft's compiled form for `banded_noise` and, if banded, its band slots."""
-        system = self.system
-        self._soft_banded = self.banded_noise
-        v, eta = system.test_functions()
-        trial = ufl.TrialFunction(system.W)
-        dv, deta = ufl.as_vector((trial[0], trial[1])), trial[2]
-        _, theta_n = system.split(self.w_n)
-        soft = forms_overdamped.soft_stiffness(
-            v, eta, dv, deta, theta_n, system.t0, system.EI, self.reference_tension,
-            system.dx_reduced,
-        )  # fmt: skip
-        if self.banded_noise:
-            soft = soft + forms_overdamped.shear_soft_stiffness(
-                v, eta, dv, deta, theta_n, system.t0, self._shear_weight, system.dx_reduced
-            )
-        if self.coupling is not None:
-            soft = soft + forms_overdamped.transverse_curvature_stiffness(
-                v, dv, theta_n, self.transverse_curvature, system.dx_nodal
-            )
-        self._soft_form = fem.form(soft)
-        if not self.banded_noise:
-            return
-        self._start_load_form = fem.form(
-            forms_overdamped.stiffness_noise_work(
-                *self.stiffness_noise, theta_n, v, eta, system.t0, system.dx_reduced
-            )
-        )
-        # Free dofs node by node along each filament: K_soft and C are banded there.
-        free = set(free_dofs(system).tolist())
-        order = np.concatenate([system.node_dofs[n].ravel() for n in self._balance.filaments])
-        self._band_dofs = np.array([d for d in order if d in free], dtype=np.int64)
-        self._band_index = np.full(self.size, -1, dtype=np.int64)
-        self._band_index[self._band_dofs] = np.arange(len(self._band_dofs))
-        self._dof_weight = np.zeros(self.size)
-        for k in range(3):
-            self._dof_weight[system.node_dofs[:, k]] = self.node_weight
-        # K_soft is assembled in place; each stored entry's slot in the lower band.
-        self._soft_matrix = fem.create_matrix(self._soft_form)
-        A = self._soft_matrix
-        rb, cb = A.block_size
-        block_rows = np.repeat(np.arange(len(A.indptr) - 1), np.diff(A.indptr))
-        a, b = np.divmod(np.arange(rb * cb), cb)
-        rows = self._band_index[(block_rows[:, None] * rb + a).ravel()]
-        cols = self._band_index[(np.asarray(A.indices)[:, None] * cb + b).ravel()]
-        keep = (rows >= 0) & (cols >= 0) & (rows >= cols)
-        m = len(self._band_dofs)
-        self._bandwidth = max(int(np.max(rows[keep] - cols[keep])), 1)
-        self._band_source = np.flatnonzero(keep)
-        self._band_slot = (rows[keep] - cols[keep]) * m + cols[keep]
-        # The slots of the lumped drag's node blocks (u_x u_x, u_y u_y, u_y u_x, θ θ).
-        self._drag_slots = []
-        for p, q in (
-            (self.ux, self.ux),
-            (self.uy, self.uy),
-            (self.uy, self.ux),
-            (self.th, self.th),
-        ):
-            i, j = self._band_index[p], self._band_index[q]
-            both = (i >= 0) & (j >= 0)
-            slot = np.abs(i - j)[both] * m + np.minimum(i, j)[both]
-            self._drag_slots.append((both, slot))
+        """`fenics_filament.physics.step_noise._set_up_soft_form`."""
+        return step_noise._set_up_soft_form(self)
 
     def noise_stiffness(self, sparse: bool = False):
-        r"""`K_{soft}` on the free dofs: the soft-stiffness loads have covariance
-        `k_BT\,K_{soft}` (Eq. (D19); for tests and the linear analysis), about
-        the state of the last `set_reference_tension`."""
-        self.w_n.x.array[:] = self.system.w.x.array
-        free = free_dofs(self.system)
-        M = fem.assemble_matrix(self._soft_form)  # a new matrix: the caller may keep it
-        if sparse:
-            return M.to_scipy().tocsr()[free][:, free]
-        return M.to_dense()[np.ix_(free, free)]
+        """`fenics_filament.physics.step_noise.noise_stiffness`."""
+        return step_noise.noise_stiffness(self, sparse=sparse)
 
     def set_stiffness_noise(self, step: int, path: tuple[int, ...]) -> None:
-        """Draw the soft-stiffness loads of (sub)step ``path`` of ``step`` (Eqs. (D14), (D19)).
-
-        Per element; or, with `banded_noise`, the whole thermal impulse of the
-        (sub)step, FDT part included, of covariance ``2 kT h (C + h K_soft / 2)``: the
-        impulse that the per-element loads with the start state's tension and the
-        FDT loads of `set_thermal_load` would give, recoloured by banded
-        Cholesky factors (`_banded_impulse`), so that it is drawn from the same
-        random numbers (common random numbers with a run without the potential; the
-        Brownian bridge of a refined step). It replaces the nodal thermal load of
-        `set_thermal_load`: call it after that, at the start of the step.
-        """
-        if self.stiffness_noise is None:
-            return
-        moment, transverse = self.stiffness_noise
-        if self.coupling is not None:
-            self.set_reference_tension()
-        n = moment.x.array.size
-        z = self.noise.stiffness_normals(step, path, 2 * n)
-        if not self.banded_noise:
-            moment.x.array[:] = self._moment_scale * z[:n]
-            transverse.x.array[:] = self._transverse_scale * z[n:]
-            return
-        h = float(self.dt.value)
-        f = self.thermal.x.array
-        fixman = None
-        if self.fixman is not None:  # set_thermal_load added it: not part of the impulse
-            theta = self.w_n.x.array[self.th]
-            fixman = fixman_moments(self.fixman, theta, self.kT) / self.node_weight
-            f[self.th] -= fixman
-        impulse = self._banded_impulse(z, step, h)
-        moment.x.array[:] = 0.0
-        transverse.x.array[:] = 0.0
-        f[:] = 0.0
-        f[self._band_dofs] = impulse / (h * self._dof_weight[self._band_dofs])
-        if fixman is not None:
-            f[self.th] += fixman
-        self.thermal.x.scatter_forward()
+        """`fenics_filament.physics.step_noise.set_stiffness_noise`."""
+        return step_noise.set_stiffness_noise(self, step, path)
 
     def _banded_impulse(self, z: np.ndarray, step: int, h: float) -> np.ndarray:
-        r"""The (sub)step's impulse of covariance `2k_BT\,h\,A`,
-        `A = C + \tfrac12 hK_{soft}`, on the free dofs (band order), Eq. (D19).
-
-        From the impulse `b_0 = h(W f_{th} + F(z))` of the FDT loads (the nodal
-        thermal load, ``W`` the node weights) and of the per-element loads of the
-        normals ``z`` with the start state's tension, of covariance
-        `2k_BT\,h\,A_0 = 2k_BT\,h\,L_0L_0^T`: `L\,L_0^{-1} b_0`, with
-        `A = LL^T`. `NoiseCovarianceRefused` where `A` is not
-        positive definite.
-        """
-        try:
-            factor = scipy.linalg.cholesky_banded(self._banded_covariance(h), lower=True)
-        except np.linalg.LinAlgError:
-            raise NoiseCovarianceRefused(
-                self.system_index, step, h, self._largest_stable_step()
-            ) from None
-        n = z.size // 2
-        moment, transverse = self.stiffness_noise
-        moment.x.array[:] = self._moment_scale * z[:n]
-        transverse.x.array[:] = self._start_scale * z[n:]
-        load = fem.assemble_vector(self._start_load_form).array
-        b0 = (h * (self._dof_weight * self.thermal.x.array + load))[self._band_dofs]
-        start = scipy.linalg.cholesky_banded(self._banded_covariance(h, start=True), lower=True)
-        white = scipy.linalg.solve_banded((start.shape[0] - 1, 0), start, b0)
-        y = factor[0] * white
-        for k in range(1, factor.shape[0]):
-            y[k:] += factor[k, :-k] * white[:-k]
-        return y
+        """`fenics_filament.physics.step_noise._banded_impulse`."""
+        return step_noise._banded_impulse(self, z, step, h)
 
     def _banded_covariance(self, h: float, start: bool = False) -> np.ndarray:
-        """``C + h K_soft / 2`` on the free dofs in lower banded storage (band order).
-
-        ``start``: K_soft of the per-element loads with the start state's tension
-        (bending and string stiffness only), whose impulse `_banded_impulse`
-        recolours.
-        """
-        self.w_n.x.array[:] = self.system.w.x.array
-        A = self._soft_matrix
-        A.data[:] = 0.0
-        if start:
-            coefficients = [self.reference_tension, self._shear_weight]
-            if self.transverse_curvature is not None:
-                coefficients.append(self.transverse_curvature)
-            saved = [c.x.array.copy() for c in coefficients]
-            for c in coefficients[1:]:
-                c.x.array[:] = 0.0
-            self.reference_tension.x.array[:] = self._start_tension
-            fem.assemble_matrix(A, self._soft_form)
-            for c, values in zip(coefficients, saved, strict=True):
-                c.x.array[:] = values
-        else:
-            fem.assemble_matrix(A, self._soft_form)
-        ab = np.zeros((self._bandwidth + 1, len(self._band_dofs)))
-        flat = ab.reshape(-1)
-        flat[self._band_slot] = 0.5 * h * A.data[self._band_source]
-        # The lumped drag C (Eq. (D3)) of the start of the step, node by node.
-        theta = self.w_n.x.array[self.th]
-        c, s = np.cos(theta), np.sin(theta)
-        zp, zn, zr = self.zeta
-        w = self.node_weight
-        values = (
-            w * (zp * c * c + zn * s * s),
-            w * (zp * s * s + zn * c * c),
-            w * (zp - zn) * c * s,
-            w * zr,
-        )
-        for (both, slot), value in zip(self._drag_slots, values, strict=True):
-            flat[slot] += np.broadcast_to(value, both.shape)[both]
-        return ab
+        """`fenics_filament.physics.step_noise._banded_covariance`."""
+        return step_noise._banded_covariance(self, h, start=start)
 
     def _largest_stable_step(self) -> float:
-        """2/|λ_min| of K_soft φ = λ C φ: the largest h with C + h K_soft / 2 positive."""
-        K = self.noise_stiffness()
-        ab = self._banded_covariance(0.0)
-        m = ab.shape[1]
-        C = np.zeros((m, m))
-        for k in range(ab.shape[0]):
-            idx = np.arange(m - k)
-            C[idx + k, idx] = C[idx, idx + k] = ab[k, : m - k]
-        band = self._band_index[free_dofs(self.system)]
-        Kb = np.zeros((m, m))
-        Kb[np.ix_(band, band)] = K
-        lowest = float(scipy.linalg.eigh(Kb, C, eigvals_only=True, subset_by_index=[0, 0])[0])
-        return 2.0 / abs(lowest) if lowest < 0 else np.inf
+        """`fenics_filament.physics.step_noise._largest_stable_step`."""
+        return step_noise._largest_stable_step(self)
 
     @property
     def system_index(self) -> int:
@@ -508,37 +263,8 @@ class OverdampedStepper:
     # -- thermal load --------------------------------------------------------
 
     def set_thermal_load(self, dW: np.ndarray, h: float) -> None:
-        r"""Nodal thermal load for the Wiener increment ``dW`` over a (sub)step ``h``, Eq. (D5).
-
-        `\mathbf f_i = C_i^{1/2}\,\Delta W_i\,\sqrt{2k_BT/w_i}\,/\,h`, with the
-        nodal drag `C_i` of Eq. (D2) at the start-of-step rotation
-        `\theta_{n,i}`, so that the nodal impulse `h\,w_i\,\mathbf f_i`
-        has covariance `2k_BT\,h\,w_i C_i` (Eq. (D6)).
-        """
-        if self.thermal is None:
-            return
-        f = self.thermal.x.array
-        if self._block_weight is not None:  # node blocks (u_x, u_y, θ): strided views
-            theta, (ax, ay, ar) = self.w_n.x.array[2::3], dW.reshape(-1, 3).T
-            fx, fy, fr = f.reshape(-1, 3).T
-            weight = self._block_weight
-        else:
-            theta, ax, ay, ar = self.w_n.x.array[self.th], dW[self.ux], dW[self.uy], dW[self.th]
-            fx, fy, fr = np.empty_like(ax), np.empty_like(ax), np.empty_like(ax)
-            weight = self.node_weight
-        c, s = np.cos(theta), np.sin(theta)
-        along = c * ax + s * ay  # t·a
-        sp, sq = np.sqrt(self.zeta[0]), np.sqrt(self.zeta[1])
-        scale = np.sqrt(2.0 * self.kT / weight) / h
-        fx[:] = scale * (sp * c * along + sq * (ax - c * along))
-        fy[:] = scale * (sp * s * along + sq * (ay - s * along))
-        fr[:] = scale * np.sqrt(self.zeta[2]) * ar
-        if self._block_weight is None:
-            f[self.ux], f[self.uy], f[self.th] = fx, fy, fr
-        if self.fixman is not None:  # nodal moment m_k, as the load density m_k / w_k
-            theta = self.w_n.x.array[self.th]
-            f[self.th] += fixman_moments(self.fixman, theta, self.kT) / self.node_weight
-        self.thermal.x.scatter_forward()
+        """`fenics_filament.physics.step_noise.set_thermal_load`."""
+        return step_noise.set_thermal_load(self, dW, h)
 
     # -- stepping ------------------------------------------------------------
 
