@@ -8,7 +8,9 @@ filaments in one system, from the static state; after 20 warm-up steps, three
 blocks of steps (about 3000 filament-elements' worth each), the least time per
 step of the three. One line: elements, filaments, ms/step. ``--cpu``: the
 process's CPU time (``time.process_time``) instead of wall time, which other jobs
-on a shared machine inflate less.
+on a shared machine inflate less. ``--potential exponential`` (or another name of
+``bench_throughput.POTENTIALS``): that potential over the filaments, built as
+``bench_throughput.build`` builds it (the run's evaluation, the default backend).
 
 A lever whose gain is a few % is timed against the commit before it, the two
 alternated on the same machine (docs/throughput.md, "The levers taken")::
@@ -22,6 +24,7 @@ alternated on the same machine (docs/throughput.md, "The levers taken")::
 
 import sys
 import time
+from pathlib import Path
 
 import dolfinx_solver  # noqa: F401  (MPI before dolfinx)
 
@@ -29,8 +32,16 @@ from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.io.scene import scene_from_mapping
 
 
-def step_time(elements: int, filaments: int, blocks: int = 3, clock=time.perf_counter) -> float:
+def step_time(
+    elements: int, filaments: int, blocks: int = 3, clock=time.perf_counter, potential=None
+) -> float:
     """Least seconds per step over ``blocks`` blocks, after 20 warm-up steps (``clock``)."""
+    if potential is not None:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from bench_throughput import build
+
+        stepper, _ = build(elements, filaments, potential, backend="compiled")
+        return _blocks(stepper, elements, filaments, blocks, clock)
     scene = scene_from_mapping(
         {
             "filament": {"length": 20.0, "elements": elements, "count": filaments, "spacing": 10.0},
@@ -43,6 +54,10 @@ def step_time(elements: int, filaments: int, blocks: int = 3, clock=time.perf_co
         }
     )
     stepper = brownian_stepper(scene, seed=1)
+    return _blocks(stepper, elements, filaments, blocks, clock)
+
+
+def _blocks(stepper, elements, filaments, blocks, clock) -> float:
     for k in range(20):
         stepper.step(k)
     n = max(200, int(3000 / (elements * filaments / 40)))
@@ -57,6 +72,12 @@ def step_time(elements: int, filaments: int, blocks: int = 3, clock=time.perf_co
 
 if __name__ == "__main__":
     elements, filaments = int(sys.argv[1]), int(sys.argv[2])
-    cpu = "--cpu" in sys.argv[3:]
-    seconds = step_time(elements, filaments, clock=time.process_time if cpu else time.perf_counter)
-    print(f"{elements} {filaments} {1e3 * seconds:.3f} ms/step{' (CPU)' if cpu else ''}")
+    options = sys.argv[3:]
+    cpu = "--cpu" in options
+    potential = options[options.index("--potential") + 1] if "--potential" in options else None
+    clock = time.process_time if cpu else time.perf_counter
+    seconds = step_time(elements, filaments, clock=clock, potential=potential)
+    print(
+        f"{elements} {filaments}{'' if potential is None else ' ' + potential} "
+        f"{1e3 * seconds:.3f} ms/step{' (CPU)' if cpu else ''}"
+    )

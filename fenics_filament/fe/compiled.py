@@ -67,6 +67,13 @@ def library():
     lib.ff_work_size.restype = ctypes.c_long
     for function in (lib.ff_newton, lib.ff_assemble, lib.ff_section_forces):
         function.restype = ctypes.c_int
+    band = ctypes.POINTER(_BandNoise)
+    lib.ff_band_work_size.argtypes = [band]
+    lib.ff_band_work_size.restype = ctypes.c_long
+    lib.ff_banded_impulse.argtypes = [band, ctypes.c_double, ctypes.c_void_p]
+    lib.ff_banded_impulse.restype = ctypes.c_int
+    lib.ff_quasi_static.argtypes = [ctypes.POINTER(_Balance), _p, _d, _p, _p]
+    lib.ff_quasi_static.restype = ctypes.c_int
     return lib
 
 
@@ -106,6 +113,37 @@ class _Problem(ctypes.Structure):
         ("callback", _p),
         *[(n, _d) for n in ("rtol", "atol", "xtol", "max_rotation")],
         ("max_iterations", _i32),
+        ("work", _p),
+    ]
+
+
+class _BandNoise(ctypes.Structure):
+    _fields_ = [
+        *[(n, _i32) for n in ("ncells", "ndofs", "m", "bandwidth", "nnodes")],
+        *[(n, _p) for n in ("coordinates", "store", "start_store")],
+        ("soft", _Form),
+        ("load", _Form),
+        *[(n, _p) for n in ("cell_dofs", "soft_slots", "drag_slots", "theta", "node_weight")],
+        ("zeta", _d * 3),
+        *[(n, _p) for n in ("band_dofs", "dof_weight", "work")],
+    ]
+
+
+class _Balance(ctypes.Structure):
+    _fields_ = [
+        *[(n, _i32) for n in ("nnodes", "nfilaments", "nper")],
+        *[(n, _p) for n in ("node_dofs", "reference", "nodes", "cells", "node_weight")],
+        *[(n, _d * 2) for n in ("line_load", "end_force")],
+        ("end_moments", _d),
+        ("roller", _i32),
+        ("table", _p),
+        ("table_coefficients", _p),
+        ("table_nx", _l),
+        ("table_ny", _l),
+        *[(n, _d) for n in ("table_x0", "table_y0", "table_ihx", "table_ihy")],
+        ("table_sine", _i32),
+        ("ncurvature", _i32),
+        ("curvature_nodes", _p),
         ("work", _p),
     ]
 
@@ -414,6 +452,181 @@ class CompiledNewton:
             self.coupling._last = None
             self.coupling.update(state)
         return "; ".join(problems) or None
+
+
+class CompiledBandedImpulse:
+    r"""The banded thermal impulse of ``implicit_euler_gibbs`` in C (Eq. (D19)).
+
+    What `fenics_filament.physics.step_noise._banded_impulse` computes with dolfinx
+    and scipy, in one call: `A = C + \tfrac12 hK_{soft}` and the start state's
+    `A_0` in LAPACK's lower band storage (K_soft from the FFCx kernel of the
+    stepper's own compiled form ``soft_form``, summed over cells in dolfinx's
+    order; the lumped drag of Eq. (D3)), their banded Cholesky factors (the
+    factor of ``scipy.linalg.cholesky_banded``, to round-off), the
+    per-element loads' impulse from the kernel of ``load_form``, and the
+    recoloured impulse `L\,L_0^{-1}b_0` written as the nodal load density.
+
+    ``start``: the Functions whose values `A_0` replaces, and by what (a
+    callable of no argument giving the array). Raises NotApplicable where the
+    forms are not one cell integral or the dofs are not node blocks.
+    """
+
+    def __init__(self, system, soft_form, load_form, band, start, zeta, node_weight, theta_dofs):
+        if system.mesh.comm.size > 1:
+            raise NotApplicable("a distributed mesh")
+        self.lib = library()
+        band_dofs, band_index, bandwidth, dof_weight = band
+        self.forms = {"soft": soft_form, "load": load_form}
+        kernels = {name: _cell_kernel(form) for name, form in self.forms.items()}
+        msh = system.mesh
+        blocks = np.asarray(system.W.dofmap.list, dtype=np.int64)
+        node_dofs = np.asarray(system.node_dofs)
+        if blocks.shape[1] != 2 or not np.array_equal(
+            node_dofs, 3 * (node_dofs[:, :1] // 3) + np.arange(3)
+        ):
+            raise NotApplicable("the dofs are not node blocks")
+        ncells = len(blocks)
+        geometry = msh.geometry.x[msh.geometry.dofmaps[0]]
+        self.coordinates = np.ascontiguousarray(geometry.reshape(ncells, 6))
+        self.cell_dofs = np.ascontiguousarray(
+            (3 * blocks[:, :, None] + np.arange(3)).reshape(ncells, 6), dtype=np.int32
+        )
+        ld = bandwidth + 1
+        rows = band_index[self.cell_dofs][:, :, None]
+        cols = band_index[self.cell_dofs][:, None, :]
+        keep = (rows >= 0) & (cols >= 0) & (rows >= cols)
+        self.soft_slots = np.ascontiguousarray(
+            np.where(keep, cols * ld + (rows - cols), -1).reshape(ncells, 36), dtype=np.int32
+        )
+        nodes = band_index[node_dofs]  # (nnodes, 3)
+        slots = []
+        for p, q in ((0, 0), (1, 1), (1, 0), (2, 2)):
+            i, j = nodes[:, p], nodes[:, q]
+            both = (i >= 0) & (j >= 0)
+            slots.append(np.where(both, np.minimum(i, j) * ld + np.abs(i - j), -1))
+        self.drag_slots = np.ascontiguousarray(np.stack(slots, axis=1), dtype=np.int32)
+        self.band_dofs = np.ascontiguousarray(band_dofs, dtype=np.int32)
+        self.dof_weight = np.ascontiguousarray(dof_weight, dtype=float)
+        self.node_weight = np.ascontiguousarray(node_weight, dtype=float)
+        self.theta_dofs = np.asarray(theta_dofs)
+        self.theta = np.zeros(len(self.theta_dofs))
+
+        functions = {}
+        for form in self.forms.values():
+            for f in form._cpp_object.coefficients:
+                functions.setdefault(_address(f.x.array), f.x.array)
+        self.segments, offset, size = [], {}, 0
+        for key, array in functions.items():
+            self.segments.append((size, array))
+            offset[key] = size
+            size += array.size
+        self.store, self.start_store = np.zeros(size), np.zeros(size)
+        self.start = [(offset[_address(f.x.array)], f.x.array.size, value) for f, value in start]
+        self.gather = {name: self._gather(form) for name, form in self.forms.items()}
+
+        s = _BandNoise()
+        s.ncells, s.ndofs, s.m, s.bandwidth = ncells, system.dof_count, len(band_dofs), bandwidth
+        s.nnodes = len(self.theta_dofs)
+        s.coordinates, s.store = _address(self.coordinates), _address(self.store)
+        s.start_store = _address(self.start_store)
+        for name in self.forms:
+            form = getattr(s, name)
+            form.kernel, form.stride = kernels[name], self.gather[name].shape[1]
+            form.gather = _address(self.gather[name])
+        s.cell_dofs, s.soft_slots = _address(self.cell_dofs), _address(self.soft_slots)
+        s.drag_slots, s.theta = _address(self.drag_slots), _address(self.theta)
+        s.node_weight, s.band_dofs = _address(self.node_weight), _address(self.band_dofs)
+        s.dof_weight = _address(self.dof_weight)
+        s.zeta[:] = [float(z) for z in zeta]
+        self.struct = s
+        self.work = np.zeros(self.lib.ff_band_work_size(ctypes.byref(s)))
+        s.work = _address(self.work)
+
+    def _gather(self, form):
+        """Store index of every packed coefficient of ``form``, as `CompiledNewton._probe`."""
+        saved = [array.copy() for _, array in self.segments]
+        try:
+            for offset, array in self.segments:
+                array[:] = np.arange(offset, offset + array.size, dtype=float)
+            (packed,) = _cpp.fem.pack_coefficients(form._cpp_object).values()
+        finally:
+            for (_, array), copy in zip(self.segments, saved, strict=True):
+                array[:] = copy
+        return np.ascontiguousarray(np.rint(packed.reshape(packed.shape[0], -1)), dtype=np.int32)
+
+    def impulse(self, w_n: np.ndarray, h: float, thermal: np.ndarray) -> int:
+        """Replace ``thermal`` (the nodal thermal load, FDT part set) by the (sub)step's whole
+        thermal load density; ``w_n`` the start state. 0, or 1 (2) if A (A_0) is not
+        positive definite."""
+        store, start = self.store, self.start_store
+        for offset, array in self.segments:
+            store[offset : offset + array.size] = array
+        start[:] = store
+        for offset, size, value in self.start:
+            start[offset : offset + size] = value()
+        np.take(w_n, self.theta_dofs, out=self.theta)
+        s = self.struct
+        self._constants = []
+        for name, form in self.forms.items():
+            constants = _cpp.fem.pack_constants(form._cpp_object)
+            self._constants.append(constants)
+            getattr(s, name).constants = _address(constants) if constants.size else None
+        return self.lib.ff_banded_impulse(ctypes.byref(s), h, _address(thermal))
+
+
+class CompiledQuasiStaticBalance:
+    """`QuasiStaticBalance.axial_force` and the transverse curvature in one C call (Eq. (D19)).
+
+    For `fenics_filament.physics.step_noise.set_reference_tension` in a potential whose
+    evaluation is ``hermite_table`` (its C kernel, by address) and supports that make the
+    balance determinate: the field's gradient and Hessian at the nodes of the state
+    (times the coupling's ``scale``), the curvature `t_2 . grad grad V t_2` per node and the
+    axial force `N_e` per element, as the numpy path computes them (to round-off).
+    Raises NotApplicable otherwise.
+    """
+
+    def __init__(self, balance, table, curvature_nodes):
+        if not balance.determinate:
+            raise NotApplicable("the balance is not determinate")
+        if table is None or patches.kernel() is None:
+            raise NotApplicable("the potential is not a hermite_table with its C kernel")
+        self.lib = library()
+        system = balance._system
+        self.table = table  # kept alive: the kernel reads its coefficients
+        self.node_dofs = np.ascontiguousarray(balance.node_dofs, dtype=np.int32)
+        self.reference = np.ascontiguousarray(system.node_coordinates[:, :2], dtype=float)
+        self.nodes = np.ascontiguousarray(balance._nodes, dtype=np.int32)
+        self.cells = np.ascontiguousarray(balance._cells, dtype=np.int32)
+        self.node_weight = np.ascontiguousarray(balance.node_weight, dtype=float)
+        self.curvature_nodes = np.ascontiguousarray(curvature_nodes, dtype=np.int32)
+        s = _Balance()
+        s.nnodes, (s.nfilaments, s.nper) = len(self.node_dofs), self.nodes.shape
+        s.node_dofs, s.reference = _address(self.node_dofs), _address(self.reference)
+        s.nodes, s.cells = _address(self.nodes), _address(self.cells)
+        s.node_weight = _address(self.node_weight)
+        s.line_load[:] = [float(x) for x in balance.line_load]
+        s.end_force[:] = [float(x) for x in balance.end_force]
+        s.end_moments, s.roller = float(balance.end_moments), int(balance.roller)
+        s.table = ctypes.cast(patches.kernel(), ctypes.c_void_p).value
+        s.table_coefficients = table._address
+        nx, ny, x0, y0, ihx, ihy, sine = table._constants
+        s.table_nx, s.table_ny, s.table_x0, s.table_y0 = nx, ny, x0, y0
+        s.table_ihx, s.table_ihy, s.table_sine = ihx, ihy, sine
+        s.ncurvature, s.curvature_nodes = len(self.curvature_nodes), _address(self.curvature_nodes)
+        self.work = np.zeros(9 * s.nnodes + 2 * s.nper)
+        s.work = _address(self.work)
+        self.struct = s
+        self.tension = np.zeros(self.cells.size)
+
+    def evaluate(self, w: np.ndarray, scale: float, curvature: np.ndarray) -> np.ndarray:
+        """N_e per DG0 dof of the state ``w`` (a W dof array); the curvature per P1 dof
+        of ``curvature`` written in place. The returned array is reused by the next call."""
+        w = np.ascontiguousarray(w, dtype=float)
+        self.lib.ff_quasi_static(
+            ctypes.byref(self.struct), _address(w), scale, _address(self.tension),
+            _address(curvature),
+        )  # fmt: skip
+        return self.tension
 
 
 def _block_tridiagonal(D, L, U, nb: int) -> scipy.sparse.csr_matrix:

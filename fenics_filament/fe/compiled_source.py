@@ -417,4 +417,206 @@ int ff_newton(const problem_t *p, int32_t *iterations, int32_t *limited, double 
     release(&w, p);
     return reason;
 }
+/* ---- The banded thermal impulse of implicit_euler_gibbs (physics/step_noise.py, Eq. (D19)) */
+
+typedef struct {
+    int32_t ncells, ndofs, m, bandwidth, nnodes;
+    const double *coordinates;  /* ncells x 6 */
+    const double *store;        /* coefficients of the step */
+    const double *start_store;  /* the same with the start tension, no shear, no curvature */
+    form_t soft;                /* K_soft (bilinear, 6 x 6 per cell) */
+    form_t load;                /* the per-element loads' virtual work (linear, 6 per cell) */
+    const int32_t *cell_dofs;   /* ncells x 6 */
+    const int32_t *soft_slots;  /* ncells x 36: offset in the lower band (Fortran), or -1 */
+    const int32_t *drag_slots;  /* nnodes x 4: (ux ux, uy uy, uy ux, th th) offsets, or -1 */
+    const double *theta;        /* nnodes: start-of-step rotations */
+    const double *node_weight;  /* nnodes */
+    double zeta[3];             /* parallel, normal, rotational drag */
+    const int32_t *band_dofs;   /* m: the dof of each band unknown */
+    const double *dof_weight;   /* ndofs */
+    double *work;               /* ff_band_work_size doubles */
+} band_noise_t;
+
+long ff_band_work_size(const band_noise_t *p)
+{
+    const long stride = p->soft.stride > p->load.stride ? p->soft.stride : p->load.stride;
+    return 2L * (p->bandwidth + 1) * p->m + 3L * p->m + p->ndofs + stride;
+}
+
+/* The Cholesky factor L of the band matrix ab (LAPACK's lower band storage, kd
+   subdiagonals), in place, left-looking: dpbtrf's factor without its BLAS calls (at
+   kd = 5 they are most of dpbtrf's time). 0, or j + 1 if the leading minor of order
+   j + 1 is not positive (dpbtrf's info). */
+static int band_cholesky(int32_t m, int32_t kd, double *ab)
+{
+    const size_t ld = (size_t)kd + 1;
+    for (int32_t j = 0; j < m; ++j) {
+        double *cj = ab + (size_t)j * ld;
+        const int32_t p0 = j > kd ? j - kd : 0;
+        double d = cj[0];
+        for (int32_t p = p0; p < j; ++p) {
+            const double l = ab[(size_t)p * ld + (j - p)];
+            d -= l * l;
+        }
+        if (!(d > 0.0) || !isfinite(d)) return j + 1;
+        d = sqrt(d);
+        cj[0] = d;
+        for (int32_t i = j + 1; i <= j + kd && i < m; ++i) {
+            double s = cj[i - j];
+            for (int32_t p = i - kd > p0 ? i - kd : p0; p < j; ++p)
+                s -= ab[(size_t)p * ld + (i - p)] * ab[(size_t)p * ld + (j - p)];
+            cj[i - j] = s / d;
+        }
+    }
+    return 0;
+}
+
+/* ab = C + h K_soft / 2 in LAPACK's lower band storage, K_soft from the coefficients in
+   store (assembled in cell order, as dolfinx does, then scaled) */
+static void band_covariance(const band_noise_t *p, const double *store, double h, double *ab,
+                            double *packed)
+{
+    const long size = (long)(p->bandwidth + 1) * p->m;
+    memset(ab, 0, sizeof(double) * size);
+    for (int32_t c = 0; c < p->ncells; ++c) {
+        double A[36];
+        memset(A, 0, sizeof A);
+        const int32_t *g = p->soft.gather + (size_t)c * p->soft.stride;
+        for (int32_t j = 0; j < p->soft.stride; ++j) packed[j] = store[g[j]];
+        p->soft.kernel(A, packed, p->soft.constants, p->coordinates + 6 * c, &zero_index, NULL,
+                       NULL);
+        const int32_t *slot = p->soft_slots + 36 * (size_t)c;
+        for (int k = 0; k < 36; ++k)
+            if (slot[k] >= 0) ab[slot[k]] += A[k];
+    }
+    for (long k = 0; k < size; ++k) ab[k] *= 0.5 * h;
+    const double zp = p->zeta[0], zn = p->zeta[1], zr = p->zeta[2];
+    for (int32_t i = 0; i < p->nnodes; ++i) {
+        const double c = cos(p->theta[i]), s = sin(p->theta[i]), w = p->node_weight[i];
+        const double values[4] = {w * (zp * c * c + zn * s * s), w * (zp * s * s + zn * c * c),
+                                  w * (zp - zn) * c * s, w * zr};
+        for (int k = 0; k < 4; ++k)
+            if (p->drag_slots[4 * i + k] >= 0) ab[p->drag_slots[4 * i + k]] += values[k];
+    }
+}
+
+/* The (sub)step's thermal impulse L L0^-1 b0 (A = L L^T the covariance of the step, A0 = L0 L0^T
+   that of the start state's per-element loads, b0 their impulse with the FDT loads of
+   thermal), written back as the nodal load density impulse / (h W) on the band dofs, zero
+   elsewhere. Returns 0, or 1 if A is not positive definite, 2 if A0 is not. */
+int ff_banded_impulse(const band_noise_t *p, double h, double *thermal)
+{
+    const int32_t m = p->m, bw = p->bandwidth, ld = bw + 1;
+    double *ab = p->work, *ab0 = ab + (size_t)ld * m, *b0 = ab0 + (size_t)ld * m;
+    double *white = b0 + m, *y = white + m, *load = y + m, *packed = load + p->ndofs;
+    band_covariance(p, p->store, h, ab, packed);
+    if (band_cholesky(m, bw, ab)) return 1;
+    band_covariance(p, p->start_store, h, ab0, packed);
+    if (band_cholesky(m, bw, ab0)) return 2;
+    memset(load, 0, sizeof(double) * p->ndofs);
+    for (int32_t c = 0; c < p->ncells; ++c) {
+        double b[6] = {0, 0, 0, 0, 0, 0};
+        const int32_t *g = p->load.gather + (size_t)c * p->load.stride;
+        for (int32_t j = 0; j < p->load.stride; ++j) packed[j] = p->store[g[j]];
+        p->load.kernel(b, packed, p->load.constants, p->coordinates + 6 * c, &zero_index, NULL,
+                       NULL);
+        for (int k = 0; k < 6; ++k) load[p->cell_dofs[6 * c + k]] += b[k];
+    }
+    for (int32_t j = 0; j < m; ++j) {
+        const int32_t d = p->band_dofs[j];
+        b0[j] = h * (p->dof_weight[d] * thermal[d] + load[d]);
+    }
+    /* white = L0^-1 b0, then y = L white (the diagonals summed in numpy's order) */
+    for (int32_t j = 0; j < m; ++j) {
+        double s = b0[j];
+        for (int32_t k = bw; k >= 1; --k)
+            if (j - k >= 0) s -= ab0[(size_t)(j - k) * ld + k] * white[j - k];
+        white[j] = s / ab0[(size_t)j * ld];
+    }
+    for (int32_t j = 0; j < m; ++j) {
+        double s = ab[(size_t)j * ld] * white[j];
+        for (int32_t k = 1; k <= bw && k <= j; ++k)
+            s += ab[(size_t)(j - k) * ld + k] * white[j - k];
+        y[j] = s;
+    }
+    memset(thermal, 0, sizeof(double) * p->ndofs);
+    for (int32_t j = 0; j < m; ++j) {
+        const int32_t d = p->band_dofs[j];
+        thermal[d] = y[j] / (h * p->dof_weight[d]);
+    }
+    return 0;
+}
+/* ---- The quasi-static balance of a shape in a tabulated potential (fe/linearisation.py,
+   QuasiStaticBalance.axial_force, Eq. (D19)): the axial force N_e of every element and the
+   transverse curvature t2 . grad grad V t2 at the nodes, for set_reference_tension. */
+
+typedef struct {
+    int32_t nnodes, nfilaments, nper; /* nodes in all, filaments, nodes per filament */
+    const int32_t *node_dofs;         /* nnodes x 3 */
+    const double *reference;          /* nnodes x 2 */
+    const int32_t *nodes;             /* nfilaments x nper, along s */
+    const int32_t *cells;             /* nfilaments x (nper - 1): DG0 dof of each element */
+    const double *node_weight;        /* nnodes */
+    double line_load[2], end_force[2], end_moments;
+    int32_t roller;
+    table_t table;
+    const double *table_coefficients;
+    long table_nx, table_ny;
+    double table_x0, table_y0, table_ihx, table_ihy;
+    int32_t table_sine;
+    int32_t ncurvature;
+    const int32_t *curvature_nodes; /* ncurvature: the node of each P1 dof */
+    double *work;                   /* 9 nnodes + 2 nper doubles */
+} balance_t;
+
+int ff_quasi_static(const balance_t *p, const double *w, double scale, double *tension,
+                    double *curvature)
+{
+    const long n = p->nnodes;
+    double *pts = p->work, *v = pts + 2 * n, *g = v + n, *h = g + 2 * n, *bx = h + 4 * n;
+    double *by = bx + p->nper;
+    for (long j = 0; j < n; ++j)
+        for (int k = 0; k < 2; ++k)
+            pts[2 * j + k] = p->reference[2 * j + k] + w[p->node_dofs[3 * j + k]];
+    p->table(n, pts, p->table_coefficients, p->table_nx, p->table_ny, p->table_x0, p->table_y0,
+             p->table_ihx, p->table_ihy, p->table_sine, v, g, h);
+    for (long j = 0; j < 2 * n; ++j) g[j] *= scale;
+    for (long j = 0; j < 4 * n; ++j) h[j] *= scale;
+    for (long j = 0; j < n; ++j) { /* v: the curvature at node j */
+        const double th = w[p->node_dofs[3 * j + 2]], tx = -sin(th), ty = cos(th);
+        const double *H = h + 4 * j;
+        v[j] = tx * (H[0] * tx + H[1] * ty) + ty * (H[2] * tx + H[3] * ty);
+    }
+    for (int32_t k = 0; k < p->ncurvature; ++k) curvature[k] = v[p->curvature_nodes[k]];
+    const int32_t m = p->nper;
+    for (int32_t f = 0; f < p->nfilaments; ++f) {
+        const int32_t *nd = p->nodes + (size_t)f * m;
+        double ax = 0.0, ay = 0.0; /* sum over the nodes beyond element e */
+        for (int32_t e = m - 1; e >= 1; --e) {
+            const int32_t i = nd[e];
+            ax += p->node_weight[i] * (g[2 * i] - p->line_load[0]);
+            ay += p->node_weight[i] * (g[2 * i + 1] - p->line_load[1]);
+            bx[e - 1] = ax;
+            by[e - 1] = ay;
+        }
+        double nx = p->end_force[0], ny = p->end_force[1];
+        if (p->roller) { /* the roller's reaction from the moment balance */
+            double moment = 0.0, length = 0.0;
+            for (int32_t e = 0; e < m - 1; ++e) {
+                const double dx = pts[2 * nd[e + 1]] - pts[2 * nd[e]];
+                const double dy = pts[2 * nd[e + 1] + 1] - pts[2 * nd[e] + 1];
+                moment += dx * ny - dy * nx - (dx * by[e] - dy * bx[e]);
+                length += dx;
+            }
+            ny += (-p->end_moments - moment) / length;
+        }
+        for (int32_t e = 0; e < m - 1; ++e) {
+            const double te = 0.5 * (w[p->node_dofs[3 * nd[e] + 2]] +
+                                     w[p->node_dofs[3 * nd[e + 1] + 2]]);
+            tension[p->cells[(size_t)f * (m - 1) + e]] =
+                (nx - bx[e]) * cos(te) + (ny - by[e]) * sin(te);
+        }
+    }
+    return 0;
+}
 """

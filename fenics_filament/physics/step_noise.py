@@ -18,6 +18,11 @@ import scipy.linalg
 import ufl
 from dolfinx import fem
 
+from fenics_filament.fe.compiled import (
+    CompiledBandedImpulse,
+    CompiledQuasiStaticBalance,
+    NotApplicable,
+)
 from fenics_filament.fe.linearisation import QuasiStaticBalance
 from fenics_filament.fe.problem import free_dofs
 from fenics_filament.forms import overdamped as forms_overdamped
@@ -56,7 +61,11 @@ def set_reference_tension(stepper) -> None:
     system = stepper.system
     w = system.w.x.array
     grad = None
-    if stepper.coupling is not None:
+    fast = stepper._compiled_balance if stepper._start_tension is not None else None
+    if fast is not None:  # the same in C: the field at the nodes, the curvature, N_e
+        scale = float(stepper.coupling.scale.value)
+        tension = fast.evaluate(w, scale, stepper.transverse_curvature.x.array)
+    elif stepper.coupling is not None:
         scale = float(stepper.coupling.scale.value)
         _, grad, hess = stepper.coupling.field.evaluate(system.nodal_positions(w))
         grad, hess = scale * grad, scale * hess
@@ -64,7 +73,9 @@ def set_reference_tension(stepper) -> None:
         t2 = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
         curvature = np.einsum("ni,nij,nj->n", t2, hess, t2)
         stepper.transverse_curvature.x.array[:] = curvature[stepper._curvature_nodes]
-    if stepper._balance.determinate:
+    if fast is not None:
+        pass
+    elif stepper._balance.determinate:
         tension = stepper._balance.axial_force(w, grad)
     else:
         system.mip_base.x.array[:] = w
@@ -106,6 +117,16 @@ def _set_up_noise(stepper) -> None:
         P1 = fem.functionspace(system.mesh, ("Lagrange", 1))
         stepper.transverse_curvature = fem.Function(P1, name="transverse_curvature")
         stepper._curvature_nodes = system.nodes_of(P1)
+    stepper._compiled_balance = None
+    if stepper.coupling is not None:  # in C where the field is a table with its kernel
+        field = stepper.coupling.field
+        table = field.hermite_table if field._method(None) == "hermite_table" else None
+        try:
+            stepper._compiled_balance = CompiledQuasiStaticBalance(
+                stepper._balance, table, stepper._curvature_nodes
+            )
+        except NotApplicable:
+            pass
 
 
 def _set_up_soft_form(stepper) -> None:
@@ -170,6 +191,27 @@ def _set_up_soft_form(stepper) -> None:
         both = (i >= 0) & (j >= 0)
         slot = np.abs(i - j)[both] * m + np.minimum(i, j)[both]
         stepper._drag_slots.append((both, slot))
+    stepper._compiled_impulse = _compiled_impulse(stepper)
+
+
+def _compiled_impulse(stepper):
+    """`CompiledBandedImpulse` of the stepper's banded noise, or None where it does not
+    apply (no C compiler, a distributed mesh, dofs not in node blocks): then scipy's."""
+    free = stepper._start_load_form  # the per-element loads with the start state's tension
+    start = [
+        (stepper.reference_tension, lambda: stepper._start_tension),
+        (stepper._shear_weight, lambda: 0.0),
+    ]
+    if stepper.transverse_curvature is not None:
+        start.append((stepper.transverse_curvature, lambda: 0.0))
+    band = (stepper._band_dofs, stepper._band_index, stepper._bandwidth, stepper._dof_weight)
+    try:
+        return CompiledBandedImpulse(
+            stepper.system, stepper._soft_form, free, band, start, stepper.zeta,
+            stepper.node_weight, stepper.th,
+        )  # fmt: skip
+    except NotApplicable:
+        return None
 
 
 def noise_stiffness(stepper, sparse: bool = False):
@@ -214,11 +256,26 @@ def set_stiffness_noise(stepper, step: int, path: tuple[int, ...]) -> None:
         theta = stepper.w_n.x.array[stepper.th]
         fixman = fixman_moments(stepper.fixman, theta, stepper.kT) / stepper.node_weight
         f[stepper.th] -= fixman
-    impulse = stepper._banded_impulse(z, step, h)
+    compiled = stepper._compiled_impulse
+    if compiled is None:
+        impulse = stepper._banded_impulse(z, step, h)
+        f[:] = 0.0
+        f[stepper._band_dofs] = impulse / (h * stepper._dof_weight[stepper._band_dofs])
+    else:  # the same in C: the covariance, its factors, the recoloured impulse in f
+        stepper.w_n.x.array[:] = stepper.system.w.x.array
+        moment.x.array[:] = stepper._moment_scale * z[:n]
+        transverse.x.array[:] = stepper._start_scale * z[n:]
+        refused = compiled.impulse(stepper.w_n.x.array, h, f)
+        if refused == 1:
+            from fenics_filament.physics.overdamped import NoiseCovarianceRefused
+
+            raise NoiseCovarianceRefused(
+                stepper.system_index, step, h, stepper._largest_stable_step()
+            )
+        if refused:
+            raise np.linalg.LinAlgError("the start state's noise covariance is not positive")
     moment.x.array[:] = 0.0
     transverse.x.array[:] = 0.0
-    f[:] = 0.0
-    f[stepper._band_dofs] = impulse / (h * stepper._dof_weight[stepper._band_dofs])
     if fixman is not None:
         f[stepper.th] += fixman
     stepper.thermal.x.scatter_forward()
