@@ -48,10 +48,19 @@ from fenics_filament.c_library import CompileError, shared_library
 #: Relative ∇V error (max |error| / max |∇V|) the automatic grid aims at.
 TARGET_GRADIENT_ERROR = 1e-6
 
-#: Memory cap of an automatic table [bytes]; a field that would need more (e.g. the
-#: paper's force controlled set, 32 × 128 modes up to k = 20/µm: ≈ 1 GB for 1e-6)
-#: gets the finest grid below it, and a warning with its estimated error.
+#: Memory cap of an automatic table that falls short of its target [bytes]; a field
+#: whose table would need more than `MAX_TARGET_TABLE_BYTES` (e.g. the paper's force
+#: controlled set, 32 × 128 modes up to k = 20/µm: ≈ 1 GB for 1e-6) gets the finest
+#: grid below this cap, and a warning with its estimated error.
 MAX_TABLE_BYTES = 2**27
+
+#: Memory cap of an automatic table that meets its target [bytes], set by measurement:
+#: the paper's exponential field over the box of 50 filaments 10 µm apart (24 × 500 µm,
+#: benchmarks/bench_throughput.py, 40 elements × 50) needs 197 × 4089 cells (295 MB)
+#: for 1e-6; built in 1.5 s with a peak RSS of 0.78 GB, it evaluates at 70 ns per point
+#: against 2.4 µs for the exact series (and ~100 ns per point for the 36 MB table of
+#: 5 filaments: a larger table costs no time per point).
+MAX_TARGET_TABLE_BYTES = 320 * 2**20
 
 #: Safety factor of `gradient_error_estimate`: the measured max |error| /
 #: max |∇V| is 0.74–1.05 times the bare rms-ratio estimate (exponential and force
@@ -90,18 +99,21 @@ def _spacing(field, cells) -> tuple[float, float]:
 def _cells(field, target: float) -> tuple[tuple[int, int], bool]:
     """The table's cells: ``params.grid``, or the coarsest grid of near-square cells
     (refined in steps of ≈ 5 %) whose `gradient_error_estimate` <= ``target``
-    within `MAX_TABLE_BYTES`; and whether that cap stopped the refinement first."""
+    within `MAX_TARGET_TABLE_BYTES`, else the finest grid within `MAX_TABLE_BYTES`;
+    and whether the caps stopped the refinement short of the target."""
     p = field.params
     if p.grid is not None:
         return tuple(p.grid), False
     lx, ly = p.box
     h = min(lx, ly) / 2
-    chosen = None
+    chosen = None  # the finest grid so far within MAX_TABLE_BYTES
     while True:
         cells = (max(2, int(np.ceil(lx / h))), max(2, int(np.ceil(ly / h))))
-        if chosen is not None and _BYTES_PER_CELL * cells[0] * cells[1] > MAX_TABLE_BYTES:
+        size = _BYTES_PER_CELL * cells[0] * cells[1]
+        if chosen is not None and size > MAX_TARGET_TABLE_BYTES:
             return chosen, True
-        chosen = cells
+        if chosen is None or size <= MAX_TABLE_BYTES:
+            chosen = cells
         if gradient_error_estimate(field, _spacing(field, cells)) <= target:
             return cells, False
         h /= 1.05
@@ -130,7 +142,7 @@ def table_bytes(field, target: float = TARGET_GRADIENT_ERROR) -> int:
 
 def table_meets_target(field, target: float = TARGET_GRADIENT_ERROR) -> bool:
     """Whether ``field``'s table (``params.grid`` or automatic, within
-    `MAX_TABLE_BYTES`) has an estimated relative ∇V error <= ``target``."""
+    `MAX_TARGET_TABLE_BYTES`) has an estimated relative ∇V error <= ``target``."""
     cells = _cells(field, target)[0]
     return gradient_error_estimate(field, _spacing(field, cells)) <= target
 
