@@ -112,3 +112,21 @@ def test_trajectories_on_the_compiled_impulse_are_scipys():
         runs[compiled] = (iterations, np.array(states))
     assert runs[True][0] == runs[False][0]
     assert np.abs(runs[True][1] - runs[False][1]).max() < 1e-10
+
+
+def test_thermal_load_in_c_is_numpys_bit_for_bit(monkeypatch):
+    """set_thermal_load (Eq. (D5)) on node blocks: the C loop and numpy's strided views."""
+    from fenics_filament.physics import step_noise
+
+    stepper = _stepper("clamped-free", 3)
+    stepper.step(0)
+    stepper.w_n.x.array[:] = stepper.system.w.x.array
+    dW = stepper.noise.increment(1)
+    assert stepper._block_weight is not None and step_noise.thermal_load_kernel() is not None
+    stepper.set_thermal_load(dW, 0.005)
+    fast = stepper.thermal.x.array.copy()
+    monkeypatch.setattr(step_noise, "thermal_load_kernel", lambda: None)
+    stepper.thermal.x.array[:] = 0.0
+    stepper.set_thermal_load(dW, 0.005)
+    np.testing.assert_array_equal(fast, stepper.thermal.x.array)
+    assert np.abs(fast).max() > 0

@@ -74,7 +74,17 @@ def library():
     lib.ff_banded_impulse.restype = ctypes.c_int
     lib.ff_quasi_static.argtypes = [ctypes.POINTER(_Balance), _p, _d, _p, _p]
     lib.ff_quasi_static.restype = ctypes.c_int
+    lib.ff_thermal_load.argtypes = [_l, _p, _p, _p, *[_d] * 5, _p]
+    lib.ff_thermal_load.restype = None
     return lib
+
+
+def thermal_load_kernel():
+    """``ff_thermal_load`` (ctypes) of the compiled library, or None without a compiler."""
+    try:
+        return library().ff_thermal_load
+    except NotApplicable:
+        return None
 
 
 _p, _i32, _d, _l = ctypes.c_void_p, ctypes.c_int32, ctypes.c_double, ctypes.c_long

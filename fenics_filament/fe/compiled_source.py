@@ -619,4 +619,21 @@ int ff_quasi_static(const balance_t *p, const double *w, double scale, double *t
     }
     return 0;
 }
+/* ---- The nodal thermal load of a Wiener increment, Eq. (D5) (physics/step_noise.py,
+   set_thermal_load, node blocks (u_x, u_y, theta)): numpy's arithmetic, operation by
+   operation, so the same doubles. */
+void ff_thermal_load(long nb, const double *w_n, const double *dW, const double *weight,
+                     double zp, double zn, double zr, double kT, double h, double *f)
+{
+    const double sp = sqrt(zp), sq = sqrt(zn), sr = sqrt(zr);
+    for (long b = 0; b < nb; ++b) {
+        const double th = w_n[3 * b + 2], c = cos(th), s = sin(th);
+        const double ax = dW[3 * b], ay = dW[3 * b + 1], ar = dW[3 * b + 2];
+        const double along = c * ax + s * ay;
+        const double scale = sqrt(2.0 * kT / weight[b]) / h;
+        f[3 * b] = scale * (sp * c * along + sq * (ax - c * along));
+        f[3 * b + 1] = scale * (sp * s * along + sq * (ay - s * along));
+        f[3 * b + 2] = scale * sr * ar;
+    }
+}
 """

@@ -22,6 +22,7 @@ from fenics_filament.fe.compiled import (
     CompiledBandedImpulse,
     CompiledQuasiStaticBalance,
     NotApplicable,
+    thermal_load_kernel,
 )
 from fenics_filament.fe.linearisation import QuasiStaticBalance
 from fenics_filament.fe.problem import free_dofs
@@ -383,6 +384,25 @@ def set_thermal_load(stepper, dW: np.ndarray, h: float) -> None:
     if stepper.thermal is None:
         return
     f = stepper.thermal.x.array
+    kernel = thermal_load_kernel() if stepper._block_weight is not None else None
+    if kernel is not None:  # node blocks, in C: numpy's arithmetic, the same doubles
+        zp, zn, zr = (float(z) for z in stepper.zeta)
+        dW = np.ascontiguousarray(dW, dtype=float)
+        kernel(
+            len(stepper._block_weight), stepper.w_n.x.array.ctypes.data, dW.ctypes.data,
+            stepper._block_weight.ctypes.data, zp, zn, zr, float(stepper.kT), float(h),
+            f.ctypes.data,
+        )  # fmt: skip
+    else:
+        _numpy_thermal_load(stepper, dW, h, f)
+    if stepper.fixman is not None:  # nodal moment m_k, as the load density m_k / w_k
+        theta = stepper.w_n.x.array[stepper.th]
+        f[stepper.th] += fixman_moments(stepper.fixman, theta, stepper.kT) / stepper.node_weight
+    stepper.thermal.x.scatter_forward()
+
+
+def _numpy_thermal_load(stepper, dW: np.ndarray, h: float, f: np.ndarray) -> None:
+    """`set_thermal_load`'s nodal load (Eq. (D5)) into ``f``, in numpy."""
     if stepper._block_weight is not None:  # node blocks (u_x, u_y, θ): strided views
         theta, (ax, ay, ar) = stepper.w_n.x.array[2::3], dW.reshape(-1, 3).T
         fx, fy, fr = f.reshape(-1, 3).T
@@ -405,7 +425,3 @@ def set_thermal_load(stepper, dW: np.ndarray, h: float) -> None:
     fr[:] = scale * np.sqrt(stepper.zeta[2]) * ar
     if stepper._block_weight is None:
         f[stepper.ux], f[stepper.uy], f[stepper.th] = fx, fy, fr
-    if stepper.fixman is not None:  # nodal moment m_k, as the load density m_k / w_k
-        theta = stepper.w_n.x.array[stepper.th]
-        f[stepper.th] += fixman_moments(stepper.fixman, theta, stepper.kT) / stepper.node_weight
-    stepper.thermal.x.scatter_forward()
