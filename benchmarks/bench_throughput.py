@@ -1296,9 +1296,12 @@ loop; any other evaluation by the coupling's own Python update, called back once
 residual. The step-constant part of the residual (drag, thermal and end loads, affine
 in the iterate) is assembled in C too, once per solve, from its own forms' kernels
 (the end loads' facet integral by dolfinx, again only when its data change). Per step,
-outside the C solve, the noise draw (numpy's Philox, unchanged streams) and the nodal
-thermal loads (numpy on strided node-block views) are Python. The block below is
-generated; do not edit it by hand.
+outside the C solve: the noise draws are numpy's Philox (unchanged streams); the nodal
+thermal loads (Eq. (D5)) are a C loop of the same library; in a potential (or with
+compressed elements) the banded thermal impulse of Eq. (D19) (K_soft from its own
+form's kernel in band storage, its banded Cholesky factors, the recolouring) and the
+quasi-static balance it is taken about are C too (fenics_filament/physics/step_noise.py),
+whichever backend solves. The block below is generated; do not edit it by hand.
 
 """
 #: After the generated block of docs/throughput.md: the compiled step's levers (measured by

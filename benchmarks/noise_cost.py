@@ -8,8 +8,10 @@ pair ``elements filaments``: after 20 warm-up steps, three blocks of steps (abou
 3000 filament-elements' worth each); per step, the least over the blocks of the
 whole step and of the time inside ``OverdampedStepper.set_stiffness_noise`` (in a
 potential: the field at the nodes, the quasi-static balance, K_soft's assembly,
-the banded Cholesky factor and the impulse). One line per pair: elements,
-filaments, ms/step, ms/step in the noise, its share.
+the banded Cholesky factor and the impulse), in CPU seconds of the process
+(``time.process_time``: other jobs on a shared machine inflate it less than wall
+time). One line per pair: elements, filaments, ms/step, ms/step in the noise, its
+share.
 """
 
 import sys
@@ -29,9 +31,9 @@ def noise_cost(elements: int, filaments: int, blocks: int = 3) -> tuple[float, f
     draw = stepper.set_stiffness_noise
 
     def timed(step, path):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         draw(step, path)
-        inside[0] += time.perf_counter() - t0
+        inside[0] += time.process_time() - t0
 
     stepper.set_stiffness_noise = timed
     for k in range(20):
@@ -40,10 +42,10 @@ def noise_cost(elements: int, filaments: int, blocks: int = 3) -> tuple[float, f
     best = best_noise = float("inf")
     for block in range(blocks):
         inside[0] = 0.0
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for k in range(20 + block * n, 20 + (block + 1) * n):
             stepper.step(k)
-        best = min(best, (time.perf_counter() - t0) / n)
+        best = min(best, (time.process_time() - t0) / n)
         best_noise = min(best_noise, inside[0] / n)
     return best, best_noise
 
