@@ -1313,9 +1313,10 @@ COMPILED_LEVERS = (
     "\n"
     "Each lever timed against the commit before it in alternated runs on the shared\n"
     "2-core machine (`OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/step_time.py\n"
-    "<elements> <filaments> --cpu`: the process's CPU time per step, the least of 3\n"
-    "blocks; three rounds of before/after, the best of each; the loop is in\n"
-    "step_time.py's docstring), with its error against SNES:\n"
+    "<elements> <filaments> --cpu`, with `--potential exponential` for the cells marked\n"
+    "so: the process's CPU time per step, the least of 3 blocks; three rounds of\n"
+    "before/after, the best of each; the loop is in step_time.py's docstring), with its\n"
+    "error against SNES or the path it replaces:\n"
     "\n"
     "| lever | 400 × 5 [ms/step] | 40 × 50 [ms/step] | error |\n"
     "|---|---:|---:|---|\n"
@@ -1327,6 +1328,17 @@ COMPILED_LEVERS = (
     "instead of by Gauss–Jordan | 4.25 → 3.96 | 4.11 → 3.72 | 100 steps against SNES: "
     "identical iterations, max \\|Δw\\| 2.4e-12 (400 × 5; 2.8e-12 before), 1.1e-13 (40 × 50; "
     "6.7e-14 before) |\n"
+    "| the banded thermal impulse of a potential (Eq. (D19)) in C: K_soft from its form's "
+    "kernel in band storage, a banded Cholesky without per-column BLAS calls, the "
+    "quasi-static balance from the table's kernel (physics/step_noise.py) | exponential: "
+    "10.98 → 6.88 | — (without a potential: per-element loads) | the thermal load 7e-16 "
+    "relative to scipy's; 50 steps: identical iterations, max \\|Δw\\| < 1e-10 "
+    "(tests/test_step_noise.py) |\n"
+    "| a second memory cap, 320 MiB, for a table that meets its 1e-6 target (the 40 × 50 "
+    "box: a 295 MB table instead of the exact series) | — | exponential: 107.7 → 8.98 (one "
+    "round) | ≤ 1e-6 relative in ∇V, the table's target (docs/field_evaluation.md) |\n"
+    "| the nodal thermal loads (Eq. (D5)) in C | 4.55 → 4.38 | 4.30 → 4.06 | none "
+    "(bit-identical) |\n"
     "\n"
     '(The first row\'s "after" ran with the FFCx kernels at `-O3 -fno-math-errno`, which\n'
     "measured no gain of their own, below.) Measured and not taken:\n"
@@ -1339,17 +1351,21 @@ COMPILED_LEVERS = (
     "  of it. `-march=native` (kernels and the Newton library) was no faster either\n"
     "  (wall time, best of three, 5.70 against 5.69 ms at 400 × 5), and would need a\n"
     "  cache keyed by machine.\n"
-    "- **A counter-based generator in C.** The numpy streams cost ~20 µs of set-up per\n"
-    "  draw (SeedSequence + Philox), two draws per step, about 1 % of a 400 × 5 step; the\n"
-    "  normals themselves (~13 ns each) would cost about as much in C. The random streams\n"
-    '  stay as docs/dynamics.md, "Random streams", states.\n'
+    "- **A counter-based generator in C.** The numpy streams cost 26 µs of set-up per\n"
+    "  draw (SeedSequence + Philox), two draws per step, and 16 ns per normal (loaded\n"
+    "  machine, CPU time): ~4 % of a 40 × 50 step in all, of which the set-up is 1 %; a\n"
+    "  C generator's normals would cost about as much. The random streams stay as\n"
+    '  docs/dynamics.md, "Random streams", states.\n'
     "\n"
-    "Where a compiled step's time goes now (cProfile of 200 steps): the C solve is 86 %\n"
-    "(40 × 50) and 88 % (400 × 5) of it; the rest is the two noise draws, the thermal and\n"
-    "soft-stiffness loads and the copy into the solver's store. Inside the solve (perf,\n"
-    "400 × 5): the FFCx kernels with their sin/cos ~25 % (three kernel passes per\n"
-    "iteration: residual, tangent, MIP section forces, each with a sincos per cell),\n"
-    "the block assembly ~10 %, the block LU with its refinement step ~20 %.\n"
+    "Where a compiled step's time goes now (CPU time of its pieces, each timed alone,\n"
+    "loaded machine): at 40 × 50 without a potential 4.13 ms per step, of which the C\n"
+    "solve with the copy into its store 3.63 ms (88 %), the two noise draws 0.19 ms (5 %),\n"
+    "the thermal loads 0.05 ms (1 %); at 400 × 5 in the exponential potential 7.42 ms, of\n"
+    "which the step noise of Eq. (D19) (the C balance and banded impulse, the normals)\n"
+    "1.93 ms (26 %). Inside the solve (perf, 40 × 50): the FFCx kernels ~20 % and their\n"
+    "sin/cos ~12 % (three kernel passes per iteration: residual, tangent, MIP section\n"
+    "forces, each with a sincos per cell), the block assembly ~15 %, the block LU with its\n"
+    "refinement step ~20 %.\n"
     "\n"
 )
 #: The paper's Fig. arclength run (``--full``): tensions × systems × filaments × steps.
@@ -1490,7 +1506,14 @@ def backends_markdown(results: dict, command: str) -> str:
     lines = [
         BEGIN,
         "",
-        f"Command: `{command}` ({results['wall']:.0f} s, {results['date']}; one core per "
+        f"Command: `{command}` ({results['wall']:.0f} s, {results['date']}"
+        + (
+            f", load average {results['load'][0]:.1f} at the start, {results['load'][1]:.1f} "
+            "at the end"
+            if "load" in results
+            else ""
+        )
+        + "; one core per "
         "process on a shared 2-core machine: compare the numbers of this block, which come "
         "from one run; the floor and the steppers are timed in CPU seconds of the process "
         "(time.process_time), which load from other jobs inflates far less than wall time; "
@@ -1605,11 +1628,13 @@ def run_backends(args) -> None:
     CLOCK = time.process_time
     repeats = 2 if args.quick else 3
     results = {"date": time.strftime("%Y-%m-%d %H:%M"), "repeats": repeats}
+    load = os.getloadavg()[0]
     results["backends"] = backends(1.0 if args.quick else 2.0, repeats)
     results["main_job"] = main_job(2)
     results["start_up"] = start_up()
     results["mpi"] = {**mpi_speedup(5000, 4, 100, 2), "repeats": 2}
     results["wall"] = time.perf_counter() - t_start
+    results["load"] = (load, os.getloadavg()[0])
     command = "OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_throughput.py --backends"
     block = backends_markdown(results, command + (" --quick" if args.quick else ""))
     print(block)

@@ -79,8 +79,10 @@ def library():
     return lib
 
 
+@functools.cache
 def thermal_load_kernel():
-    """``ff_thermal_load`` (ctypes) of the compiled library, or None without a compiler."""
+    """``ff_thermal_load`` (ctypes) of the compiled library, or None without a compiler
+    (asked once per process)."""
     try:
         return library().ff_thermal_load
     except NotApplicable:
