@@ -198,7 +198,7 @@ def _set_up_soft_form(stepper) -> None:
 def _compiled_impulse(stepper):
     """`CompiledBandedImpulse` of the stepper's banded noise, or None where it does not
     apply (no C compiler, a distributed mesh, dofs not in node blocks): then scipy's."""
-    free = stepper._start_load_form  # the per-element loads with the start state's tension
+    load = stepper._start_load_form  # the per-element loads with the start state's tension
     start = [
         (stepper.reference_tension, lambda: stepper._start_tension),
         (stepper._shear_weight, lambda: 0.0),
@@ -208,7 +208,7 @@ def _compiled_impulse(stepper):
     band = (stepper._band_dofs, stepper._band_index, stepper._bandwidth, stepper._dof_weight)
     try:
         return CompiledBandedImpulse(
-            stepper.system, stepper._soft_form, free, band, start, stepper.zeta,
+            stepper.system, stepper._soft_form, load, band, start, stepper.zeta,
             stepper.node_weight, stepper.th,
         )  # fmt: skip
     except NotApplicable:
