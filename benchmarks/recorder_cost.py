@@ -15,29 +15,21 @@ one JSON line. The records change no state: the same steps are taken either way.
 import json
 import sys
 import time
+from pathlib import Path
 
 import dolfinx_solver  # noqa: F401  (MPI before dolfinx)
 
 import numpy as np
 
 from fenics_filament.ensemble.tasks import brownian_stepper
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.recorder import BROWNIAN_OBSERVABLES, EXCESS_LENGTH, Recorder
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from step_time import paper_filament_scene  # noqa: E402  (a sibling script)
 
 
 def measure(elements: int, filaments: int, rounds: int = 4, steps: int = 200) -> dict:
-    scene = scene_from_mapping(
-        {
-            "filament": {"length": 20.0, "elements": elements, "count": filaments, "spacing": 10.0},
-            "supports": {
-                "left": {"type": "pinned"},
-                "right": {"type": "roller", "force": [1.0, 0.0]},
-            },
-            "time": {"dt": 0.01, "steps": 10},
-            "solver": {"rtol": 1e-6},
-        }
-    )
-    stepper = brownian_stepper(scene, seed=1)
+    stepper = brownian_stepper(paper_filament_scene(elements, filaments), seed=1)
     recorders = {
         "excess_length": Recorder(stepper.system, (EXCESS_LENGTH,)),
         "all": Recorder(stepper.system, BROWNIAN_OBSERVABLES),

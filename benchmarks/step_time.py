@@ -32,17 +32,9 @@ from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.io.scene import scene_from_mapping
 
 
-def step_time(
-    elements: int, filaments: int, blocks: int = 3, clock=time.perf_counter, potential=None
-) -> float:
-    """Least seconds per step over ``blocks`` blocks, after 20 warm-up steps (``clock``)."""
-    if potential is not None:
-        sys.path.insert(0, str(Path(__file__).resolve().parent))
-        from bench_throughput import build
-
-        stepper, _ = build(elements, filaments, potential, backend="compiled")
-        return _blocks(stepper, elements, filaments, blocks, clock)
-    scene = scene_from_mapping(
+def paper_filament_scene(elements: int, filaments: int):
+    """The paper's filament under τ = 1 pN at Δt = 0.01 s, ``filaments`` 10 µm apart."""
+    return scene_from_mapping(
         {
             "filament": {"length": 20.0, "elements": elements, "count": filaments, "spacing": 10.0},
             "supports": {
@@ -53,7 +45,19 @@ def step_time(
             "solver": {"rtol": 1e-6},
         }
     )
-    stepper = brownian_stepper(scene, seed=1)
+
+
+def step_time(
+    elements: int, filaments: int, blocks: int = 3, clock=time.perf_counter, potential=None
+) -> float:
+    """Least seconds per step over ``blocks`` blocks, after 20 warm-up steps (``clock``)."""
+    if potential is not None:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from bench_throughput import build
+
+        stepper, _ = build(elements, filaments, potential, backend="compiled")
+        return _blocks(stepper, elements, filaments, blocks, clock)
+    stepper = brownian_stepper(paper_filament_scene(elements, filaments), seed=1)
     return _blocks(stepper, elements, filaments, blocks, clock)
 
 
