@@ -7,7 +7,7 @@ import dolfinx_solver  # noqa: F401
 import numpy as np
 import pytest
 
-import fenics_filament.ensemble.tasks as tasks
+import fenics_filament.ensemble.brownian as tasks
 from fenics_filament.analysis.references import thermal_reference
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.fe.system import FilamentSystem

@@ -1,7 +1,7 @@
 r"""The equilibrium run: system ``k`` sampled from the FE Gibbs law in realisation ``k``.
 
 `EquilibriumTask` follows the task protocol of
-`fenics_filament.ensemble.tasks` (``systems``, ``units``, ``run``,
+`fenics_filament.ensemble.protocol` (``systems``, ``units``, ``run``,
 ``summarise``), so systems spread over MPI ranks, resume, ``--systems A:B``
 slices and ``merge`` work as for every other run. Per filament of a system:
 ``sampling.chains`` chains of the pCNL sampler (`fenics_filament.sampling`),
@@ -27,9 +27,10 @@ import time
 import h5py
 import numpy as np
 
-from fenics_filament.analysis.references import deviation, thermal_reference
+from fenics_filament.analysis.references import deviation
 from fenics_filament.analysis.statistics import filament_ensemble
-from fenics_filament.ensemble.tasks import Interrupted, add_unresolved_modes
+from fenics_filament.ensemble.protocol import Interrupted
+from fenics_filament.ensemble.references import add_unresolved_modes, thermal_reference
 from fenics_filament.io.scene import Scene, Time
 from fenics_filament.potentials import brownian_evaluation, sample_field
 from fenics_filament.sampling import (

@@ -34,7 +34,8 @@ from pathlib import Path
 from mpi4py import MPI
 
 from fenics_filament.ensemble import checkpoint as store
-from fenics_filament.ensemble.tasks import Interrupted, task_for
+from fenics_filament.ensemble.protocol import Interrupted
+from fenics_filament.ensemble.tasks import task_for
 from fenics_filament.errors import RunIncomplete, SceneError
 from fenics_filament.fe.newton import NewtonFailure
 from fenics_filament.io.console import NOTHING_TO_COMPUTE, nothing_to_compute
