@@ -32,8 +32,8 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 
 import numpy as np
 
-from fenics_filament.analysis.references import thermal_reference, unresolved_modes
 from fenics_filament.analysis.statistics import mean_and_error
+from fenics_filament.ensemble.references import thermal_reference, unresolved_modes
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import sine_mode_functionals
 from fenics_filament.fe.system import FilamentSystem

@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import dolfinx_solver  # noqa: F401
 
-from fenics_filament.analysis.references import thermal_reference
+from fenics_filament.ensemble.references import thermal_reference
 from fenics_filament.io.scene import main_scene
 
 scene = main_scene()

@@ -29,7 +29,7 @@ import dolfinx_solver  # noqa: F401  (MPI before dolfinx)
 
 import numpy as np
 
-from fenics_filament.analysis.references import thermal_reference
+from fenics_filament.ensemble.references import thermal_reference
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.fixman import fixman_moments

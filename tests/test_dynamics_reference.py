@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import fenics_filament.ensemble.brownian as tasks
-from fenics_filament.analysis.references import thermal_reference
+from fenics_filament.ensemble.references import thermal_reference
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import scene_from_mapping

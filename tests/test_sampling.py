@@ -18,7 +18,7 @@ import pytest
 from conftest import assert_within
 from dolfinx import fem
 
-from fenics_filament.analysis.references import thermal_reference
+from fenics_filament.ensemble.references import thermal_reference
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.errors import SceneError
 from fenics_filament.fe.coupling import PotentialCoupling

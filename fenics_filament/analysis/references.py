@@ -1,34 +1,33 @@
 r"""The references a run is compared with: analytic ⟨ΔL⟩ and the deviation from them.
 
-One module for every reference the summaries carry:
+One module for every reference the summaries carry, numpy only (no dolfinx):
 
 - `thermal_reference`: a Brownian run without a potential — the exact
   stationary ⟨ΔL⟩ of the time scheme on the linearised FE chain, the chain's
   Gibbs value and continuum equipartition;
+- `unresolved_modes`: the equilibrium ⟨ΔL⟩ of the modes the mesh does not carry;
 - `athermal_reference`: an athermal ensemble in a quenched potential —
   the theory module's exact mode sum for the sampled ensemble, beside the
   paper's printed limits;
 - `deviation`: (measured − reference) in units of an error bar.
 
-Only the theory module (`fenics_filament.theory`) computes; this module
-assembles the FE chain the stepper really solves and feeds it in.
+Only the theory module (`fenics_filament.theory`) computes. The FE chain the
+stepper really solves is assembled where finite elements live
+(`fenics_filament.physics.linearised_chain.linearised_chain`) and passed in as
+``linearise``; `fenics_filament.ensemble.references` joins the two for a run.
 """
 
-import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 
-from fenics_filament.fe.linearisation import excess_length_hessian
-from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.scene import Scene, fixes_rigid_motion
-from fenics_filament.physics.athermal import THEORY_MODES
-from fenics_filament.physics.overdamped import OverdampedStepper
-from fenics_filament.physics.static import solve_static
 from fenics_filament.plan import as_plan
 from fenics_filament.potentials import sample_field
 from fenics_filament.schemes import ImplicitEulerGibbs
 from fenics_filament.theory import ensemble as theory_ensemble
 from fenics_filament.theory import strong_tension, thermal
+from fenics_filament.theory.ensemble import THEORY_MODES
 
 
 def deviation(measured: float, reference: float, error: float) -> float:
@@ -41,11 +40,15 @@ def deviation(measured: float, reference: float, error: float) -> float:
 FROZEN_MODE_METRIC_EFFECT = ImplicitEulerGibbs.known_bias
 
 
-def thermal_reference(plan) -> dict | None:
+def thermal_reference(plan, linearise: Callable) -> dict | None:
     r"""The analytic ⟨ΔL⟩ a V0 = 0 Brownian run of ``plan`` should reproduce.
 
     ``plan``: the run's `fenics_filament.plan.RunPlan` (or a scene, resolved here);
-    its scheme, Δt, drag and k_BT are the run's.
+    its scheme, Δt, drag and k_BT are the run's. ``linearise``: plan → its
+    linearised chain (``static``, ``size``, and scipy ``K``, ``C``, ``G`` or None
+    beyond ``MAX_CHAIN_DOFS``:
+    `fenics_filament.physics.linearised_chain.linearised_chain`), called only
+    when the scene has a reference.
 
     For filaments with no potential, linearised about their static
     equilibrium (end loads only): ⟨ΔL⟩ per filament from
@@ -87,20 +90,16 @@ def thermal_reference(plan) -> dict | None:
             "note": f"no reference: supports left={left.type}, right={right.type} leave a "
             "rigid-body motion free (no stationary distribution of the linearised chain)"
         }
-    single = dataclasses.replace(scene.filament, count=1)
-    system = FilamentSystem(single, scene.supports)
-    solve_static(system, scene.solver)
-    static = float(system.excess_length()[0])
+    chain = linearise(plan)
+    static = chain.static
     scheme, kT = plan.scheme, plan.kT
-    stepper = OverdampedStepper(system, scheme, plan.drag, kT, scene.solver, name="reference")
-    if stepper.size > thermal.MAX_CHAIN_DOFS:
+    if chain.K is None:
         return {
-            "note": f"no reference: {stepper.size} dofs per filament exceed "
+            "note": f"no reference: {chain.size} dofs per filament exceed "
             f"{thermal.MAX_CHAIN_DOFS} (the chain's O(n^2) trace would dominate the run)",
             "static": static,
         }
-    K, C, free = stepper.linearisation(sparse=True)
-    G = excess_length_hessian(system, free, sparse=True)
+    K, C, G = chain.K, chain.C, chain.G
     try:
         gibbs = static + thermal.chain_gibbs_mean_quadratic_sparse(K, G, kT)
     except np.linalg.LinAlgError:
@@ -184,7 +183,9 @@ def athermal_reference(scene: Scene) -> dict:
     return out
 
 
-def unresolved_modes(plan, reference: dict | None = None) -> dict | None:
+def unresolved_modes(
+    plan, reference: dict | None = None, linearise: Callable | None = None
+) -> dict | None:
     r"""The equilibrium ⟨ΔL⟩ of the modes the mesh does not carry, and when it may be added.
 
     The chain's Gibbs ⟨ΔL⟩ falls short of the continuum because a mesh of N
@@ -198,7 +199,8 @@ def unresolved_modes(plan, reference: dict | None = None) -> dict | None:
     with k the largest |∂²V/∂y²| of realisation 0 at the filaments' nodes
     (must be ≪ 1). None when no continuum reference exists (T = 0, no
     pinned–roller under tension). ``reference``: the `thermal_reference`
-    of the run without its potential, if already computed. ``plan``: the run's
+    of the run without its potential, if already computed; else it is made with
+    ``linearise`` (as in `thermal_reference`). ``plan``: the run's
     `fenics_filament.plan.RunPlan` (or a scene, resolved here).
     """
     plan = as_plan(plan)
@@ -207,7 +209,9 @@ def unresolved_modes(plan, reference: dict | None = None) -> dict | None:
         return None
     ref = reference
     if ref is None:
-        ref = thermal_reference(plan.without_potential())
+        if linearise is None:
+            raise ValueError("unresolved_modes: without a reference, linearise is needed")
+        ref = thermal_reference(plan.without_potential(), linearise)
     if ref is None or "continuum" not in ref or "chain_gibbs" not in ref:
         return None
     f = scene.filament

@@ -1,16 +1,29 @@
-r"""The references a run's summary carries, for the ensemble's tasks.
+r"""The references a run's summary carries: the linearised FE chain evaluated in numpy.
 
-- `thermal_reference`, `unresolved_modes`: the Brownian references of a run plan
-  (`fenics_filament.analysis.references`);
-- `add_unresolved_modes`: a summary with the unresolved modes' correction, as the
-  Brownian and the equilibrium tasks add it.
+`thermal_reference` and `unresolved_modes` of a run plan join the two halves of
+a Brownian reference: the chain the stepper solves, linearised about the static
+state (`fenics_filament.physics.linearised_chain`, dolfinx), and the numpy
+evaluation of its exact statistics (`fenics_filament.analysis.references`).
+`add_unresolved_modes` adds the unresolved modes' correction to a summary, as
+the Brownian and the equilibrium tasks do.
 """
 
-from fenics_filament.analysis.references import thermal_reference, unresolved_modes
+from fenics_filament.analysis import references
 from fenics_filament.io.scene import Scene
+from fenics_filament.physics.linearised_chain import linearised_chain
 from fenics_filament.plan import RunPlan
 
-__all__ = ["add_unresolved_modes", "thermal_reference", "unresolved_modes"]
+
+def thermal_reference(plan: RunPlan | Scene) -> dict | None:
+    """`fenics_filament.analysis.references.thermal_reference` of ``plan`` (or a scene,
+    resolved here) on its linearised FE chain (`linearised_chain`)."""
+    return references.thermal_reference(plan, linearised_chain)
+
+
+def unresolved_modes(plan: RunPlan | Scene, reference: dict | None = None) -> dict | None:
+    """`fenics_filament.analysis.references.unresolved_modes` of ``plan``; without
+    ``reference``, the `thermal_reference` of the plan without its potential is made."""
+    return references.unresolved_modes(plan, reference, linearise=linearised_chain)
 
 
 def add_unresolved_modes(summary: dict, plan: RunPlan | Scene, reference: dict | None) -> dict:

@@ -36,10 +36,7 @@ from fenics_filament.io.scene import Scene, Solver
 from fenics_filament.physics.static import StaticResult, StaticSolver
 from fenics_filament.potentials import RandomField
 from fenics_filament.theory import ensemble as theory_ensemble
-
-#: Filament modes used in the theory's mode sums (f_n for n > 256 do not matter:
-#: the response falls like z_n^-2 [f_n²]).
-THEORY_MODES = 256
+from fenics_filament.theory.ensemble import THEORY_MODES
 
 
 class CoupledStaticSolver:

@@ -29,6 +29,10 @@ from fenics_filament.potentials.spectra import (
     sine_wavenumbers,
 )
 
+#: Filament modes used in the theory's mode sums (f_n for n > 256 do not matter:
+#: the response falls like z_n^-2 [f_n²]).
+THEORY_MODES = 256
+
 
 def filament_wavenumbers(filament_length: float, n_modes: int) -> np.ndarray:
     """z_n = n π / L0, n = 1..n_modes (the filament's sine modes)."""
