@@ -2,7 +2,9 @@
 
 fenics-filament run [SCENE] --out DIR runs a scene (the built-in main job
 when SCENE is omitted); fenics-filament check SCENE validates one, prints it
-resolved and estimates its memory and time; fenics-filament merge DIR ... --out
+resolved and estimates its memory and time, compiling nothing (check
+--references adds the analytic references of a thermal scene: it builds the FE
+chain); fenics-filament merge DIR ... --out
 DIR combines the slices of a job array (run --systems A:B) into the summary
 one run of every system would have written.
 
@@ -29,6 +31,12 @@ from fenics_filament.io.scene import load_scene, main_scene, scene_json
 from fenics_filament.plan import resolve
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+#: What ``check`` of a thermal Brownian scene says instead of its references.
+REFERENCES_HINT = (
+    "theory: check --references prints the analytic references of this run "
+    "(it builds the linearised FE chain: dolfinx, JIT)"
+)
 
 #: Environment variable: set to 1 to re-raise unexpected errors (with their traceback).
 DEBUG_ENV = "FENICS_FILAMENT_DEBUG"
@@ -84,6 +92,12 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("scene", help="scene TOML file")
     check.add_argument(
         "--ranks", type=int, default=1, help="MPI ranks to estimate the time for (default 1)"
+    )
+    check.add_argument(
+        "--references",
+        action="store_true",
+        help="also print the analytic references a thermal Brownian run is compared with "
+        "(builds and solves the linearised FE chain: dolfinx, JIT)",
     )
     merge = sub.add_parser(
         "merge",
@@ -215,11 +229,14 @@ def _check(args) -> int:
         print(NOTHING_TO_COMPUTE, file=sys.stderr)
     if scene.time is not None:
         _print_brownian_settings(plan)
-    if scene.time is not None and scene.environment.temperature > 0:
+    thermal = scene.time is not None and scene.environment.temperature > 0
+    if thermal and not args.references:
+        print(REFERENCES_HINT, file=sys.stderr)
+    if thermal and args.references:
         # The references the run will be compared with (builds the FE chain: dolfinx).
         import dolfinx_solver  # noqa: F401  (must precede dolfinx)
 
-        from fenics_filament.analysis.references import thermal_reference, unresolved_modes
+        from fenics_filament.ensemble.references import thermal_reference, unresolved_modes
 
         try:
             reference = thermal_reference(plan)
@@ -228,6 +245,8 @@ def _check(args) -> int:
             print(f"theory: no reference ({exc!r})", file=sys.stderr)
         else:
             print(reference_block(scene, reference, unresolved), file=sys.stderr)
+    elif args.references:
+        print("theory: no thermal reference (a static or T = 0 scene)", file=sys.stderr)
     return EXIT_OK
 
 

@@ -143,12 +143,28 @@ def test_help_is_plain_text():
 
 
 def test_check_prints_the_references_of_a_thermal_scene(tmp_path):
-    """Before a run: the exact mean of the scheme, Gibbs, continuum and the unresolved modes."""
+    """Before a run, on request: the exact mean of the scheme, Gibbs, continuum and the
+    unresolved modes."""
     (tmp_path / "scene.toml").write_text(SCENE + "\n[time]\ndt = 0.01\nsteps = 10\n")
-    run = run_cli(["check", "scene.toml"], tmp_path)
+    run = run_cli(["check", "--references", "scene.toml"], tmp_path)
     assert run.returncode == 0, run.stderr
     assert json.loads(run.stdout)["time"]["scheme"] == "implicit_euler_gibbs"
     for text in ("chain_scheme =", "chain_gibbs =", "continuum =", "unresolved modes (n > 20)"):
         assert text in run.stderr, run.stderr
     assert "run: newton.xtol = " in run.stderr and "xtol_thermal 0.01" in run.stderr
     assert "known_bias: implicit_euler_gibbs" in run.stderr  # the frozen-mode metric effect, said
+
+
+def test_plain_check_of_a_thermal_scene_imports_no_dolfinx(tmp_path):
+    """Without ``--references``, ``check`` of a T > 0 Brownian scene resolves it, prints
+    what the run will use and compiles nothing: no dolfinx, no references, a hint."""
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE + "\n[time]\ndt = 0.01\nsteps = 10\n")
+    code = (
+        "import sys; from fenics_filament.cli import main; "
+        f"code = main(['check', {str(path)!r}]); print(code, 'dolfinx' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split()[-2:] == ["0", "False"], out.stderr
+    assert "run: newton.xtol = " in out.stderr
+    assert "chain_scheme =" not in out.stderr and "check --references" in out.stderr
