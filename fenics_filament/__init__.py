@@ -5,6 +5,9 @@ The public API, each name importable from here:
 - `load_scene`, `scene_from_mapping`, `main_scene`: a scene
   (a TOML file, a mapping, the built-in main job), validated and frozen
   (docs/scene.md);
+- `resolve`: a scene's `RunPlan`, what a run makes of it, resolved once (the
+  scheme with its Δt, k_BT, the drag, the Newton settings, the potential's
+  evaluation, the step-size guard, the backend; ``summary["resolved"]``);
 - `run_scene`: run a scene into a folder, as ``fenics-filament run`` does
   (docs/output.md);
 - `FilamentSystem`: the filaments' mesh, P1 (u_x, u_y, θ) space, supports
@@ -12,8 +15,8 @@ The public API, each name importable from here:
 - `brownian_stepper`: the Brownian stepper a run of a scene steps with;
 - `sample_field`: realisation k of a scene's quenched potential.
 
-Importing the package imports neither dolfinx nor MPI: the scene functions and
-``fenics_filament.theory`` stay light. A name that needs dolfinx imports it on
+Importing the package imports neither dolfinx nor MPI: the scene functions,
+`resolve` and ``fenics_filament.theory`` stay light. A name that needs dolfinx imports it on
 first use, after ``dolfinx_solver`` (which must precede dolfinx), here, once.
 The weak forms in pure UFL are `fenics_filament.forms` (the repository's
 top-level ``forms/`` folder; docs/architecture.md).
@@ -29,6 +32,8 @@ _API = {
     "scene_from_mapping": ("fenics_filament.io.scene", "scene_from_mapping", False),
     "main_scene": ("fenics_filament.io.scene", "main_scene", False),
     "sample_field": ("fenics_filament.potentials", "sample_field", False),
+    "resolve": ("fenics_filament.plan", "resolve", False),
+    "RunPlan": ("fenics_filament.plan", "RunPlan", False),
     "run_scene": ("fenics_filament.ensemble.runner", "run_scene", True),
     "FilamentSystem": ("fenics_filament.fe.system", "FilamentSystem", True),
     "solve_static": ("fenics_filament.physics.static", "solve_static", True),
