@@ -1,5 +1,7 @@
 """Helpers shared by the tests (import them: ``from conftest import strip_timings``)."""
 
+import copy
+
 import numpy as np
 
 #: Keys that differ between otherwise identical runs (timings, rank counts).
@@ -17,6 +19,39 @@ def strip_timings(d):
     if isinstance(d, list):
         return [strip_timings(v) for v in d]
     return d
+
+
+def merged(base: dict, overrides: dict) -> dict:
+    """``base`` with ``overrides`` merged in, nested mappings key by key (a copy)."""
+    out = copy.deepcopy(base)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merged(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def pinned_roller_mapping(tension: float = 1.0, **overrides) -> dict:
+    """The scene mapping of one pinned–roller filament under the end tension τ = ``tension``
+    [pN] (4 µm, 20 elements, Δt = 0.01 s, 10 steps), with ``overrides`` by section merged
+    in key by key (``filament={"elements": 100}`` keeps the length)."""
+    base = {
+        "filament": {"length": 4.0, "elements": 20},
+        "supports": {
+            "left": {"type": "pinned"},
+            "right": {"type": "roller", "force": [tension, 0.0]},
+        },
+        "time": {"dt": 0.01, "steps": 10},
+    }
+    return merged(base, overrides)
+
+
+def pinned_roller_scene(tension: float = 1.0, **overrides):
+    """`pinned_roller_mapping` as a validated scene (`scene_from_mapping`)."""
+    from fenics_filament.io.scene import scene_from_mapping
+
+    return scene_from_mapping(pinned_roller_mapping(tension, **overrides))
 
 
 #: A small Brownian ensemble (3 systems of 2 filaments of 12 elements), for run-layer tests;

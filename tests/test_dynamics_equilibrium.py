@@ -11,13 +11,12 @@ import dolfinx_solver  # noqa: F401
 
 import numpy as np
 import pytest
-from conftest import assert_apart, assert_within
+from conftest import assert_apart, assert_within, pinned_roller_scene
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import excess_length_hessian, sine_mode_functionals
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.static import solve_static
 from fenics_filament.theory import thermal
 
@@ -25,15 +24,10 @@ TAU = 1.0  # pN
 
 
 def _run(dt, steps, elements=16, length=2.0, seed=3, modes=(1, 2, 3), scheme="implicit_euler"):
-    scene = scene_from_mapping(
-        {
-            "filament": {"length": length, "elements": elements},
-            "supports": {
-                "left": {"type": "pinned"},
-                "right": {"type": "roller", "force": [TAU, 0]},
-            },
-            "time": {"dt": dt, "steps": steps, "scheme": scheme},
-        }
+    scene = pinned_roller_scene(
+        TAU,
+        filament={"length": length, "elements": elements},
+        time={"dt": dt, "steps": steps, "scheme": scheme},
     )
     system = FilamentSystem(scene.filament, scene.supports)
     solve_static(system, scene.solver)

@@ -12,31 +12,25 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 
 import numpy as np
 import pytest
-from conftest import ar1_mean_square_stderr, assert_apart, assert_within
+from conftest import ar1_mean_square_stderr, assert_apart, assert_within, pinned_roller_scene
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import excess_length_hessian, sine_mode_functionals
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.theory import thermal
 
 TAU = 1.0  # pN
 
 
 def _scene(elements=20, length=4.0, dt=0.01, scheme="implicit_euler_gibbs", count=1, steps=10):
-    return scene_from_mapping(
-        {
-            "filament": {"length": length, "elements": elements, "count": count},
-            "supports": {
-                "left": {"type": "pinned"},
-                "right": {"type": "roller", "force": [TAU, 0]},
-            },
-            "time": {"dt": dt, "steps": steps, "burn_in": min(500, steps // 5), "scheme": scheme},
-            "solver": {"rtol": 1e-6},
-            "ensemble": {"seed": 5},
-            "output": {"xdmf": False},
-        }
+    return pinned_roller_scene(
+        TAU,
+        filament={"length": length, "elements": elements, "count": count},
+        time={"dt": dt, "steps": steps, "burn_in": min(500, steps // 5), "scheme": scheme},
+        solver={"rtol": 1e-6},
+        ensemble={"seed": 5},
+        output={"xdmf": False},
     )
 
 

@@ -13,13 +13,12 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 
 import numpy as np
 import pytest
-from conftest import ar1_mean_square_stderr, assert_within
+from conftest import ar1_mean_square_stderr, assert_within, pinned_roller_scene
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import excess_length_hessian, sine_mode_functionals
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.static import solve_static
 from fenics_filament.theory import thermal
 
@@ -27,16 +26,11 @@ TAU = 1.0  # pN
 
 
 def _chain(elements=20, length=4.0, dt=0.01, scheme="midpoint", seed=3):
-    scene = scene_from_mapping(
-        {
-            "filament": {"length": length, "elements": elements},
-            "supports": {
-                "left": {"type": "pinned"},
-                "right": {"type": "roller", "force": [TAU, 0]},
-            },
-            "time": {"dt": dt, "steps": 10, "scheme": scheme},
-            "solver": {"rtol": 1e-8},
-        }
+    scene = pinned_roller_scene(
+        TAU,
+        filament={"length": length, "elements": elements},
+        time={"dt": dt, "steps": 10, "scheme": scheme},
+        solver={"rtol": 1e-8},
     )
     system = FilamentSystem(scene.filament, scene.supports)
     solve_static(system, scene.solver)

@@ -14,11 +14,11 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 
 import numpy as np
 import pytest
+from conftest import pinned_roller_scene
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.static import solve_static
 from fenics_filament.plan import brownian_solver, tangent_step
 
@@ -26,17 +26,12 @@ STEPS = 300
 
 
 def _scene(count=1, **solver):
-    return scene_from_mapping(
-        {
-            "filament": {"length": 20.0, "elements": 100, "count": count, "spacing": 10.0},
-            "supports": {
-                "left": {"type": "pinned"},
-                "right": {"type": "roller", "force": [1.0, 0.0]},
-            },
-            "time": {"dt": 0.01, "steps": STEPS},
-            "solver": {"rtol": 1e-6, **solver},
-            "ensemble": {"seed": 1},
-        }
+    return pinned_roller_scene(
+        1.0,
+        filament={"length": 20.0, "elements": 100, "count": count, "spacing": 10.0},
+        time={"dt": 0.01, "steps": STEPS},
+        solver={"rtol": 1e-6, **solver},
+        ensemble={"seed": 1},
     )
 
 

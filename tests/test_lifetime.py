@@ -15,10 +15,10 @@ import weakref
 import dolfinx_solver  # noqa: F401
 
 import pytest
+from conftest import pinned_roller_scene
 
 from fenics_filament.ensemble.tasks import brownian_evaluation, brownian_stepper
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.athermal import CoupledStaticSolver
 from fenics_filament.potentials.sampling import sample_field
 
@@ -36,15 +36,13 @@ POTENTIAL = {
 
 
 def _scene(backend, tangent="mip", potential=True):
-    table = {
-        "filament": {"length": 20.0, "elements": 8, "count": 2, "spacing": 10.0},
-        "supports": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},
-        "time": {"dt": 0.01, "steps": 2},
-        "solver": {"backend": backend, "tangent": tangent},
-    }
-    if potential:
-        table["potential"] = POTENTIAL
-    return scene_from_mapping(table)
+    return pinned_roller_scene(
+        1.0,
+        filament={"length": 20.0, "elements": 8, "count": 2, "spacing": 10.0},
+        time={"dt": 0.01, "steps": 2},
+        solver={"backend": backend, "tangent": tangent},
+        **({"potential": POTENTIAL} if potential else {}),
+    )
 
 
 def _is_freed(ref) -> bool:

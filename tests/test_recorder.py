@@ -18,7 +18,7 @@ from mpi4py import MPI
 import h5py
 import numpy as np
 import pytest
-from conftest import BROWNIAN_SCENE
+from conftest import BROWNIAN_SCENE, pinned_roller_scene
 from dolfinx import fem
 
 from fenics_filament.analysis.statistics import mean_and_error
@@ -33,7 +33,7 @@ from fenics_filament.errors import SceneError
 from fenics_filament.fe.linearisation import QuasiStaticBalance
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.console import result_block
-from fenics_filament.io.scene import load_scene, scene_from_mapping
+from fenics_filament.io.scene import load_scene
 from fenics_filament.physics.overdamped import StepStatistics
 from fenics_filament.physics.recorder import (
     AXIAL_FORCE,
@@ -50,18 +50,13 @@ TAU = 1.0  # pN
 
 
 def _scene(elements=20, length=4.0, count=1, steps=10, burn_in=0):
-    return scene_from_mapping(
-        {
-            "filament": {"length": length, "elements": elements, "count": count},
-            "supports": {
-                "left": {"type": "pinned"},
-                "right": {"type": "roller", "force": [TAU, 0]},
-            },
-            "time": {"dt": 0.01, "steps": steps, "burn_in": burn_in},
-            "solver": {"rtol": 1e-6},
-            "ensemble": {"seed": 5},
-            "output": {"xdmf": False},
-        }
+    return pinned_roller_scene(
+        TAU,
+        filament={"length": length, "elements": elements, "count": count},
+        time={"dt": 0.01, "steps": steps, "burn_in": burn_in},
+        solver={"rtol": 1e-6},
+        ensemble={"seed": 5},
+        output={"xdmf": False},
     )
 
 
