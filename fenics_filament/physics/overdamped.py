@@ -10,7 +10,9 @@ PETSc SNES serve every step, substep and system of the same shape. The
 stepper owns its thermal noise (`ThermalNoise`:
 seed, system index, Δt) and draws each step's increment itself.
 
-A step whose Newton solve fails is retried on two half steps whose thermal
+A step whose Newton solve fails, or converges to a root that turns a section
+by more than half a revolution (`MAX_SECTION_TURN`), is first solved again
+with its thermal loads ramped in, then retried on two half steps whose thermal
 impulses refine the same Wiener increment by a Brownian bridge
 (`fenics_filament.physics.noise.bridge_split`, Eq. (D8)), recursively up to
 ``max_depth`` levels; then `StepFailure` names the system, step and
@@ -44,6 +46,15 @@ COMPRESSION_SHEAR = 2.0
 #: Thermal-load increments of the continuation retry of a failed solve.
 CONTINUATION_STAGES = 4
 
+#: The largest rotation change [rad] of any section in one (sub)step solve that is
+#: accepted. Newton, walking in rotation-limited steps, can converge to a far root of
+#: the step's equation in which part of the filament has turned by 2π (a loop: +18 %
+#: in ⟨ΔL⟩ over 20 000 steps of the main job's filament, seed 1, step 12385: a turn
+#: of 5.93 rad; docs/notes/2026-12-frozen-constraint-study.md). The steps of that run
+#: turn a section by at most 0.66 rad (12 385 steps, 400 elements, 293 K). A solve
+#: that turns one by more than half a revolution is treated as failed.
+MAX_SECTION_TURN = np.pi
+
 
 class StepFailure(RuntimeError):
     """A time step that no substep refinement could make converge."""
@@ -61,6 +72,19 @@ class StepFailure(RuntimeError):
         super().__init__(
             f"system {system}, step {step}: Newton failed even on substeps of 1/2^{depth} "
             f"of the step; last residual norm {cause.residual:.3e} ({hint})"
+        )
+
+
+class TurnedRoot(NewtonFailure):
+    """A converged solve whose root turns a section by more than `MAX_SECTION_TURN`."""
+
+    def __init__(self, prefix: str, iterations: int, turn: float):
+        self.reason, self.iterations, self.residual = 0, iterations, float("inf")
+        RuntimeError.__init__(
+            self,
+            f"Newton solve {prefix!r} converged after {iterations} iterations to a root "
+            f"that turns a section by {turn:.3g} rad (> {MAX_SECTION_TURN:.3g}) in one step: "
+            "not the continuation of the start state",
         )
 
 
@@ -549,9 +573,19 @@ class OverdampedStepper:
         self.set_thermal_load(dW, h)
         self.set_stiffness_noise(step, path)
         iterations = self._newton()
-        if not np.all(np.isfinite(self.system.w.x.array)):
-            raise NewtonFailure(self.problem.solver.getOptionsPrefix(), 0, iterations, np.inf)
+        self._check_root(iterations)
         return iterations
+
+    def _check_root(self, iterations: int) -> None:
+        """NewtonFailure unless the solution is finite and turns no section by more than
+        `MAX_SECTION_TURN` against the start of the (sub)step (``w_n``)."""
+        w = self.system.w.x.array
+        prefix = self.problem.solver.getOptionsPrefix()
+        if not np.all(np.isfinite(w)):
+            raise NewtonFailure(prefix, 0, iterations, np.inf)
+        turn = float(np.max(np.abs(w[self.th] - self.w_n.x.array[self.th]), initial=0.0))
+        if turn > MAX_SECTION_TURN:
+            raise TurnedRoot(prefix, iterations, turn)
 
     def _newton(self) -> int:
         """One checked Newton solve; its shortened Newton steps are counted, failed or not.
@@ -613,8 +647,7 @@ class OverdampedStepper:
             for k in range(1, stages + 1):
                 scale.value = k / stages
                 iterations += self._newton()
-                if not np.all(np.isfinite(w.x.array)):
-                    raise NewtonFailure(self.problem.solver.getOptionsPrefix(), 0, 0, np.inf)
+                self._check_root(iterations)
         finally:
             scale.value = 1.0
         return iterations
