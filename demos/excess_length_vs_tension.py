@@ -368,6 +368,9 @@ def equilibrium_columns(sampled, brownian) -> dict:
     row |= {"paired_systems": 0, "paired_difference": float("nan")}
     row["paired_filaments_beyond_4se"] = 0
     row["paired_difference_stderr"] = float("nan")
+    for key in ("paired_difference_stderr_thermal", "brownian_tau_int", "equilibrium_tau_int"):
+        row[key] = float("nan")
+    row["brownian_spread"] = float("nan")
     if sampled is None:
         return row
     el, values = sampled["excess_length"], simulated(sampled)
@@ -399,6 +402,20 @@ def equilibrium_columns(sampled, brownian) -> dict:
         if (key := (f["system"], f["filament"])) in by
     ]
     row["paired_filaments_beyond_4se"] = int(np.sum(np.abs(gaps) > 4))
+    # The same mean from the filaments' own errors: a filament and its equilibrium share
+    # the realisation, so their difference has no disorder part, only the two time
+    # series' (block-averaging) errors; the system spread above also carries any
+    # realisation dependence of the difference, with systems − 1 degrees of freedom.
+    pairs = [(f, by[(f["system"], f["filament"])]) for f in brownian["filaments"]]
+    pairs = [(b, e) for b, e in pairs if b["system"] in shared]
+    row["paired_difference_stderr_thermal"] = float(
+        np.sqrt(sum(b["stderr"] ** 2 + e["stderr"] ** 2 for b, e in pairs)) / max(len(pairs), 1)
+    )
+    row["brownian_tau_int"] = float(np.mean([b["tau_int_samples"] for b, _ in pairs]))
+    row["equilibrium_tau_int"] = float(np.mean([e["tau_int_samples"] for _, e in pairs]))
+    row["brownian_spread"] = float(
+        np.sqrt(np.mean([b["naive_stderr"] ** 2 * b["samples"] for b, _ in pairs]))
+    )
     if len(shared) > 1:
         row["paired_difference"] = float(np.mean(differences))
         row["paired_difference_stderr"] = float(np.std(differences, ddof=1) / np.sqrt(len(shared)))
