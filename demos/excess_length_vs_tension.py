@@ -53,7 +53,9 @@
 # R̂, and ``--replicas`` replicas in the potential amplitude below
 # ``--tempered-below`` pN. The rows then carry the equilibrium ⟨ΔL⟩ (the same
 # quantity as the Brownian column), its SE, the mixing diagnostics and the paired
-# difference equilibrium − Brownian on the shared realisations; a point whose
+# difference equilibrium − Brownian on the shared realisations (its SE over the
+# realisations, and from the filaments' own block errors, with the τ_int and spread
+# that size a run: docs/results.md, section 1); a point whose
 # chains fail R̂ (or, in more than a quarter of its filaments, the block-averaging
 # plateau) is flagged, not plotted as an equilibrium value.
 #
