@@ -76,3 +76,33 @@ def test_the_numpy_evaluation_of_a_given_chain():
     big = SimpleNamespace(static=2e-3, size=10**9, K=None, C=None, G=None)
     note = references.thermal_reference(plan, lambda p: big)
     assert "dofs per filament exceed" in note["note"] and note["static"] == 2e-3
+
+
+def test_a_new_scheme_brings_its_own_reference():
+    """A scheme whose reference is neither of the two the layer evaluates anyway: the
+    run's ``chain_scheme`` is its own `chain_reference`, beside the static ΔL (a new
+    scheme is one class, with no edit here)."""
+    import dataclasses
+    from typing import ClassVar
+
+    from scipy import sparse
+
+    from fenics_filament.plan import resolve
+    from fenics_filament.schemes import ImplicitEuler
+
+    @dataclasses.dataclass(frozen=True)
+    class Marked(ImplicitEuler):
+        name: ClassVar[str] = "marked"
+        reference_name: ClassVar[str] = "chain_marked"
+
+        def chain_reference(self, K, C, G, kT):
+            return 0.25 * float(G[0, 0]) * kT / float(K[0, 0])
+
+    plan = resolve(_scene("pinned", "roller"))
+    plan = dataclasses.replace(plan, scheme=Marked(plan.dt))
+    one = sparse.csr_matrix([[2.0]])
+    chain = SimpleNamespace(static=1e-3, size=1, K=one, C=one, G=one)
+    ref = references.thermal_reference(plan, lambda p: chain)
+    assert ref["scheme"] == "marked"
+    assert ref["chain_scheme"] == pytest.approx(1e-3 + 0.25 * plan.kT, rel=1e-12)  # g = k = 2
+    assert ref["chain_scheme"] not in (ref["chain_gibbs"], ref["chain_implicit_euler"])

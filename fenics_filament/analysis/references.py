@@ -113,8 +113,11 @@ def thermal_reference(plan, linearise: Callable) -> dict | None:
     out = {
         "scheme": scheme.name,
         "static": static,
-        # The exact stationary mean of the scheme that ran: what the run must match.
-        "chain_scheme": values[scheme.reference_name],
+        # The exact stationary mean of the scheme that ran: what the run must match
+        # (its own reference where it is none of the two above).
+        "chain_scheme": values[scheme.reference_name]
+        if scheme.reference_name in values
+        else static + scheme.chain_reference(K, C, G, kT),
         **values,
         "note": "per filament, V0 = 0, linearised about the static state; chain_scheme: the "
         "exact stationary mean of the time scheme run (implicit_euler_gibbs and midpoint: "
