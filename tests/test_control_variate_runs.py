@@ -142,3 +142,19 @@ def test_bad_variance_reduction_keys_name_their_field(ensemble, sections, key):
     with pytest.raises(SceneError) as err:
         scene(ensemble, **sections)
     assert err.value.field == key
+
+
+def test_a_slice_of_extra_twins_alone_says_so_and_merges_into_the_whole_run(tmp_path):
+    """Systems n … M−1 are twins without dynamics: a slice of only those has no ⟨ΔL⟩ and
+    its summary says which twins it holds (it crashed on the empty ensemble); merged with
+    the slice of the Brownian systems it gives the whole run's control-variate estimate."""
+    from fenics_filament.ensemble.merge import merge
+
+    cv = {"control_variate": "athermal_twin", "athermal_systems": 8}
+    twins = run_scene(scene(cv), tmp_path / "twins", systems="4:8")
+    assert twins["athermal_twins_only"] == [4, 5, 6, 7] and "excess_length" not in twins
+    run_scene(scene(cv), tmp_path / "brownian", systems="0:4")
+    merged = merge([tmp_path / "twins", tmp_path / "brownian"], tmp_path / "merged")
+    whole = run_scene(scene(cv), tmp_path / "whole")
+    for key in ("mean", "stderr", "controls", "pairs"):
+        assert merged["control_variate"][key] == whole["control_variate"][key], key

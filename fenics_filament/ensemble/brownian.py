@@ -277,6 +277,15 @@ class BrownianTask:
     def summarise(self, results: list[dict]) -> dict:
         controls_only = [r for r in results if r.get("athermal_only")]
         results = [r for r in results if not r.get("athermal_only")]
+        if not results:  # a slice of extra twins (systems >= ensemble.systems) alone
+            systems = sorted(r["system"] for r in controls_only)
+            return {
+                "mode": "brownian",
+                "athermal_twins_only": systems,
+                "note": f"this slice holds only the athermal twins of systems {systems} (no "
+                "Brownian system, so no <dL>): merge it with the slices of the Brownian "
+                "systems (fenics-filament merge) for the control-variate estimate",
+            }
         summary = combine_brownian(results, self.scene)
         if self.scene.ensemble.control_variate != "none":
             summary["control_variate"] = control_variate_summary(results, controls_only, self.scene)

@@ -336,7 +336,9 @@ def result_block(summary: dict, out) -> str:
         a, b = summary["slice"]
         head += f", systems {a}–{b - 1} only (a slice: merge the slices with fenics-filament merge)"
     lines = [head]
-    if mode in ("brownian", "equilibrium"):
+    if "athermal_twins_only" in summary:
+        lines.append(f"  {summary['note']}")
+    elif mode in ("brownian", "equilibrium"):
         lines += _ensemble_mean(summary)
     elif mode == "athermal":
         lines += _athermal(summary)
