@@ -190,3 +190,31 @@ def test_main_equilibrium_scene_is_the_main_job_sampled():
     same = ("filament", "supports", "environment", "potential")
     assert all(getattr(scene, f) == getattr(main, f) for f in same)
     assert scene.ensemble == main.ensemble
+
+
+def test_a_hot_scene_keeps_its_reference(tmp_path):
+    """The sampler has no time step, so no step-size guard may cost its reference: a
+    scene so hot that a Brownian run at the default Δt would be refused (1 µm, 400
+    elements, 293 000 K, τ = 100 pN: a tangent turn of ~1.3 rad per step) still gets
+    ``theory.chain_gibbs`` and the unresolved-modes correction (it lost both to a
+    ``time.dt`` refusal)."""
+    import dolfinx_solver  # noqa: F401  (before dolfinx)
+
+    from fenics_filament.ensemble.runner import run_scene
+
+    scene = scene_from_mapping(
+        {
+            "filament": {"length": 1.0, "elements": 400},
+            "supports": {
+                "left": {"type": "pinned"},
+                "right": {"type": "roller", "force": [100, 0]},
+            },
+            "environment": {"temperature": 293000.0},
+            "sampling": {"samples": 200, "burn_in": 20},
+            "output": {"xdmf": False},
+        }
+    )
+    summary = run_scene(scene, tmp_path / "hot")
+    theory = summary["theory"]
+    assert "error" not in theory and theory["chain_gibbs"] > theory["static"], theory
+    assert summary["excess_length"]["mean_with_unresolved_modes"] > summary["excess_length"]["mean"]

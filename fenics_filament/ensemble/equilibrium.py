@@ -194,8 +194,10 @@ class EquilibriumTask:
         summary = combine_equilibrium(results, scene)
         if self.potential is not None:
             summary["potential_evaluation"] = self.potential.evaluation
-        # The references of a Brownian run of the same scene (its chain_gibbs is dt-free).
-        brownian = dataclasses.replace(scene, sampling=None, time=Time())
+        # The references of a Brownian run of the same scene: its chain_gibbs is dt-free,
+        # and a scheme without a step guard (implicit Euler) keeps a hot scene's
+        # reference from being refused on a dt that nothing here steps.
+        brownian = dataclasses.replace(scene, sampling=None, time=Time(scheme="implicit_euler"))
         reference = None
         if scene.potential is None:
             try:
