@@ -132,6 +132,12 @@ def combine_record(name: str, results: list[dict], scene: Scene) -> dict:
 EQUIPARTITION_BANDS = ((1, 7), (8, 20), (21, 60), (61, None))
 
 
+#: Elements above which `local_tension_equipartition` is not computed: its dense operator
+#: sum costs about 0.05 s per filament at 400 elements, 1.6 s at 2000 and 18 s at 5000
+#: (a 0.4 GB sine table), after the run, on rank 0.
+MAX_EQUIPARTITION_ELEMENTS = 1000
+
+
 def local_tension_equipartition(results: list[dict], scene: Scene) -> dict | None:
     r"""The bending energy of the sine-mode bands at the recorded N(s), beside uniform τ.
 
@@ -143,8 +149,8 @@ def local_tension_equipartition(results: list[dict], scene: Scene) -> dict | Non
     summed per band (`EQUIPARTITION_BANDS`, up to the mesh's elements − 1) and
     averaged over the ensemble (stderr: the spread of the independent samples);
     ``uniform_tension`` = Σ (kT/2) κz²/(κz² + τ). None without a record or at
-    T = 0; a note for supports other than pinned–roller (no sine modes) or a
-    profile under which the filament buckles.
+    T = 0; a note for supports other than pinned–roller (no sine modes), a profile
+    under which the filament buckles, or more than `MAX_EQUIPARTITION_ELEMENTS`.
     """
     if scene.environment.temperature == 0 or not results:
         return None
@@ -155,6 +161,11 @@ def local_tension_equipartition(results: list[dict], scene: Scene) -> dict | Non
     if not (left.type == "pinned" and right.type == "roller"):
         return {"note": f"sine modes need pinned ends: none for {left.type}–{right.type}"}
     f = scene.filament
+    if f.elements > MAX_EQUIPARTITION_ELEMENTS:
+        return {
+            "note": f"not computed: {f.elements} elements exceed {MAX_EQUIPARTITION_ELEMENTS} "
+            "(the exact operator sum is dense, O(elements^3) per filament at summary time)"
+        }
     kT = thermal_energy(scene.environment.temperature)
     top = f.elements - 1
     bands = [(a, min(b or top, top)) for a, b in EQUIPARTITION_BANDS if a <= top]
