@@ -40,7 +40,7 @@ so, per rank:
   its table (``patches.table_bytes``); ``auto`` is the run plan's
   (``plan.resolved_potential``: ``direct`` in static solves, the table search in
   Brownian runs);
-- **the thermal reference** (``analysis.references.thermal_reference``, run
+- **the thermal reference** (``ensemble.references.thermal_reference``, run
   once after the last step on rank 0 for every Brownian scene at T > 0 whose
   supports fix the rigid motions): sparse, banded solves for the linearised
   chain of one filament, n = 3·(elements + 1) unknowns, in blocks of 512

@@ -121,8 +121,8 @@ def test_the_step_guard_is_the_plans_and_names_time_dt():
 
 def test_check_of_an_athermal_brownian_scene_compiles_nothing(tmp_path):
     """``fenics-filament check`` resolves the scene (the evaluation search included) and
-    prints what the run will use, without dolfinx unless a thermal reference is due
-    (T > 0): here T = 0 in an ``auto`` potential."""
+    prints what the run will use, without dolfinx (the references of a T > 0 scene only
+    with ``check --references``): here T = 0 in an ``auto`` potential."""
     scene = BROWNIAN_SCENE.format(steps=12) + POTENTIAL
     scene = scene.replace("[time]", "[environment]\ntemperature = 0.0\n[time]")
     scene = scene.replace("count = 2", "count = 2\nspacing = 1.0")  # inside the box
