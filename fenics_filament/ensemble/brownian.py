@@ -211,7 +211,7 @@ class BrownianTask:
             ctx.step_done()
             ctx.progress(1)
             if writer is not None and done % every == 0:
-                writer.write(done * scene.time.dt)
+                writer.write(done * self.plan.dt)
 
         try:
             while not trajectory.done:
@@ -238,7 +238,7 @@ class BrownianTask:
     def _finish(self, k, paths, recorder: Recorder, stats: StepStatistics, start_wall) -> dict:
         """System ``k``'s result and files: every record written and reduced per name."""
         scene, system = self.scene, self._stepper.system
-        dt, burn = scene.time.dt, scene.time.burn_in
+        dt, burn = self.plan.dt, scene.time.burn_in
         series = recorder.series(EXCESS_LENGTH.name)
         paths["timeseries"].parent.mkdir(parents=True, exist_ok=True)
         with h5py.File(paths["timeseries"], "w") as h5:
