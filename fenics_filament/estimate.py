@@ -198,14 +198,9 @@ def estimate(plan, ranks: int = 1) -> Estimate:
     f = scene.filament
     elements = f.elements * f.count
     sampling = scene.sampling
-    if scene.time is not None:
-        mode, systems, steps = "brownian", scene.ensemble.systems, scene.time.steps
-    elif sampling is not None:
-        mode, systems, steps = "equilibrium", scene.ensemble.systems, 0
-    elif scene.potential is not None:
-        mode, systems, steps = "athermal", scene.ensemble.systems, 0
-    else:
-        mode, systems, steps = "static", 1, 0
+    mode = plan.mode
+    systems = 1 if mode == "static" else scene.ensemble.systems
+    steps = scene.time.steps if mode == "brownian" else 0
     evaluation = None if plan.potential is None else plan.potential.evaluation
     parts = {
         "start-up": float(BASE_BYTES[mode]),

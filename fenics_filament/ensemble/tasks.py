@@ -65,12 +65,11 @@ __all__ = [
 def task_for(plan: RunPlan | Scene, out):
     """The task a run plan (or a scene, resolved here) asks for."""
     plan = as_plan(plan)
-    scene = plan.scene
-    if scene.sampling is not None:
+    if plan.mode == "equilibrium":
         # The potential's evaluation is the plan's: resolved once, not searched again.
         return EquilibriumTask(plan.scene_for_run(), out)
-    if scene.is_static and scene.potential is None:
-        return StaticTask(scene, out)
-    if scene.is_static:
-        return AthermalTask(scene, out)
+    if plan.mode == "static":
+        return StaticTask(plan.scene, out)
+    if plan.mode == "athermal":
+        return AthermalTask(plan.scene, out)
     return BrownianTask(plan, out)
