@@ -760,6 +760,35 @@ def fill(text: str, head: str, tail: str, body: str, doc) -> str:
     return before + head + "\n\n" + body + "\n\n" + tail + rest.split(tail, 1)[1]
 
 
+#: The generated blocks of the full run's part of docs/throughput.md (`blocks`), in order.
+BLOCKS = (
+    "command",
+    "floor",
+    "throughput",
+    "stack floor",
+    "tolerance",
+    "ordering",
+    "breakdown",
+    "per iteration",
+    "fixed costs",
+    "callbacks",
+    "scaling",
+    "mpi",
+    "memory",
+    "where the time goes",
+)
+
+
+def check_doc(doc: Path, markers) -> None:
+    """Refuse, before anything is measured, a doc that lacks one of the ``(head, tail)`` pairs."""
+    if not doc.exists():
+        raise SystemExit(f"--doc {doc}: no such file (the script fills a page's blocks)")
+    text = doc.read_text()
+    for head, tail in markers:
+        if head not in text or tail not in text.split(head, 1)[1]:
+            raise SystemExit(f"{doc}: no generated block {head} … {tail}; nothing measured")
+
+
 def _table(header: str, align: str, rows) -> str:
     return "\n".join([header, align, *rows])
 
@@ -1395,12 +1424,10 @@ def peers_markdown(results: dict) -> str:
 def run_backends(args) -> None:
     """``--backends``: measure both backends (or read a ``--json`` dump of them, ``--replot``)
     and rewrite the generated block of the doc."""
+    doc = args.doc or ROOT / "docs" / "throughput.md"
+    check_doc(doc, [(BEGIN, END)])
     if args.replot is not None:
-        results = json.loads(args.replot.read_text())
-        results["mpi"] = {
-            **results["mpi"],
-            **{k: _ranks(results["mpi"][k]) for k in ("wall", "run")},
-        }
+        results = read_dump(args.replot)
     else:
         results = measure_backends(args.quick)
     command = "OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_throughput.py --backends"
@@ -1408,7 +1435,6 @@ def run_backends(args) -> None:
     print(block)
     if args.json is not None and args.replot is None:
         args.json.write_text(json.dumps(results, indent=1, default=float))
-    doc = args.doc or ROOT / "docs" / "throughput.md"
     doc.write_text(fill(doc.read_text(), BEGIN, END, block, doc))
     peers = ROOT / "docs" / "peers.md"
     if args.doc is None and PEERS_BEGIN in peers.read_text():
@@ -1433,9 +1459,13 @@ def measure_backends(quick: bool) -> dict:
     return results
 
 
-def _ranks(by_rank: dict) -> dict:
-    """A ``{ranks: seconds}`` table read back from JSON (whose keys are strings)."""
-    return {int(k): v for k, v in by_rank.items()}
+def read_dump(path: Path) -> dict:
+    """The results of a ``--json`` dump, its ``{ranks: seconds}`` tables keyed by int again."""
+    results = json.loads(path.read_text())
+    mpi = results["mpi"]
+    for key in ("wall", "run"):
+        mpi[key] = {int(k): v for k, v in mpi[key].items()}
+    return results
 
 
 def main():
@@ -1463,13 +1493,15 @@ def main():
     if args.backends:
         run_backends(args)
         return
-    if args.replot is not None:
-        results = json.loads(args.replot.read_text())
-        args.quick = results["quick"]
-        results["mpi"] = {
-            **results["mpi"],
-            **{k: _ranks(results["mpi"][k]) for k in ("wall", "run")},
-        }
+    replot = None if args.replot is None else read_dump(args.replot)
+    quick = args.quick if replot is None else replot["quick"]
+    doc = args.doc
+    if doc is None and not quick:
+        doc = ROOT / "docs" / "throughput.md"
+    if doc is not None:
+        check_doc(doc, [(begin(name), end(name)) for name in BLOCKS])
+    if replot is not None:
+        results, args.quick = replot, quick
     else:
         results = run(args)
     command = "OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_throughput.py" + (
@@ -1481,9 +1513,6 @@ def main():
     figure(results, png)
     if args.json is not None and args.replot is None:
         args.json.write_text(json.dumps(results, indent=1, default=str))
-    doc = args.doc
-    if doc is None and not args.quick:
-        doc = ROOT / "docs" / "throughput.md"
     if doc is not None:
         text = doc.read_text()
         for name, body in generated.items():
