@@ -79,8 +79,7 @@ def setup(field, method):
     if method == "hermite_table":
         table = field.hermite_table
         return ms, table.nbytes / 1e6, "{}x{} (box)".format(*table.cells)
-    data = field._hermite_data if method == "spectral_hermite" else field._fd_data
-    return ms, data.nbytes / 1e6, "{}x{}".format(*field.params.grid_intervals())
+    return ms, field._fd_data.nbytes / 1e6, "{}x{}".format(*field.params.grid_intervals())
 
 
 def main():
@@ -93,8 +92,9 @@ def main():
         base = PotentialParameters(seed=0, **table)
         default_grid = base.grid_intervals()
         variants = [("direct", None), ("hermite_table", None)]
-        for method in ("spectral_hermite", "grid_fd_bilinear"):
-            variants += [(method, default_grid), (method, tuple(2 * g for g in default_grid))]
+        variants += [
+            ("grid_fd_bilinear", g) for g in (default_grid, tuple(2 * g for g in default_grid))
+        ]
         check = filament_points(base, 2005, rng)
         exact = sample_field(base).evaluate(check, method="direct")
         scale = [np.abs(e).max() for e in exact]

@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 
+from fenics_filament.errors import SceneError
+from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials import (
     EVALUATIONS,
     PotentialParameters,
@@ -100,7 +102,6 @@ def test_periodic_field_is_periodic():
 
 
 TOLERANCES = {  # max error relative to max |V|, |∇V|, |∇∇V|, default grids (16 points/wavelength)
-    "spectral_hermite": (1e-4, 1e-3, 1e-2),
     "grid_fd_bilinear": (2e-2, 1e-1, 2e-1),
     "hermite_table": (1e-6, 1e-6, 1e-4),  # automatic grid: target 1e-6 in ∇V
 }
@@ -115,25 +116,6 @@ def test_gridded_methods_against_direct(method, boundary, kind):
     approx = field.evaluate(pts, method=method)
     for tol, a, e in zip(TOLERANCES[method], approx, exact, strict=True):
         assert np.abs(a - e).max() <= tol * np.abs(e).max()
-
-
-def test_spectral_hermite_hessian_is_jacobian_of_its_gradient_and_converges():
-    coarse = sample_field(params_for("sine", "force_controlled", evaluation="spectral_hermite"))
-    fine = sample_field(
-        params_for("sine", "force_controlled", evaluation="spectral_hermite", grid=[192, 320])
-    )
-    pts = points(100)
-    _, grad, hess = coarse.evaluate(pts)
-    h = 1e-6
-    for axis in range(2):
-        step = np.zeros(2)
-        step[axis] = h
-        fd = (coarse.gradient(pts + step) - coarse.gradient(pts - step)) / (2 * h)
-        np.testing.assert_allclose(fd, hess[:, :, axis], atol=1e-6 * np.abs(hess).max())
-    exact = coarse.evaluate(pts, method="direct")
-    err_coarse = np.abs(grad - exact[1]).max()
-    err_fine = np.abs(fine.gradient(pts) - exact[1]).max()
-    assert err_fine < err_coarse / 6  # third order: grid 2x finer, error ~ 1/8
 
 
 def test_on_grid_matches_pointwise_series():
@@ -155,7 +137,7 @@ def test_determinism_in_seed_and_realisation():
     other_seed = PotentialParameters(**{**params.__dict__, "seed": 12})
     assert not np.array_equal(a.amplitudes, sample_field(other_seed, 5).amplitudes)
     # the evaluation option does not change the draw
-    gridded = PotentialParameters(**{**params.__dict__, "evaluation": "spectral_hermite"})
+    gridded = PotentialParameters(**{**params.__dict__, "evaluation": "hermite_table"})
     np.testing.assert_array_equal(sample_field(gridded, 5).amplitudes, a.amplitudes)
     with pytest.raises(ValueError):
         sample_field(params, -1)
@@ -272,3 +254,21 @@ def test_auto_evaluation_is_the_exact_series_and_brownian_runs_resolve_it():
     assert brownian_evaluation(force).evaluation == "direct"
     chosen = PotentialParameters(seed=4, evaluation="direct", **PAPER_EXPONENTIAL)
     assert brownian_evaluation(chosen) is chosen
+
+
+def test_a_scene_asking_for_the_removed_spectral_hermite_is_refused_by_name():
+    """The method was removed in favour of ``hermite_table``: the scene is refused
+    before anything runs, naming the field, the methods it can have and the
+    replacement; the same scene with ``hermite_table`` loads."""
+    potential = dict(
+        kind="exponential", amplitude=0.1, correlation_length=1.0, box=[21.5, 36.0],
+        modes=[8, 8], origin=[-0.75, -18.0],
+    )  # fmt: skip
+    with pytest.raises(SceneError) as info:
+        scene_from_mapping({"potential": {**potential, "evaluation": "spectral_hermite"}})
+    message = str(info.value)
+    assert info.value.field == "potential.evaluation", message
+    assert "'hermite_table' replaces it" in message, message
+    assert all(method in message for method in EVALUATIONS), message
+    scene = scene_from_mapping({"potential": {**potential, "evaluation": "hermite_table"}})
+    assert scene.potential.evaluation == "hermite_table"

@@ -13,11 +13,6 @@ Evaluation methods (compared in docs/benchmarks.md):
 * ``direct``: the series itself, separable: per point the 1D factors
   exp(i k_x x), exp(i k_y y) by a cumulative product, then one small GEMM
   (points × Mx) @ (Mx × My) per derivative order in x. Exact to round-off.
-* ``spectral_hermite``: exact V and derivatives up to third order on a grid over a
-  full period by FFT; V, V_x and V_y each interpolated by bicubic Hermite
-  interpolation (values, first and mixed derivatives at the cell corners). The
-  returned Hessian is the exact Jacobian of the returned gradient (consistent
-  Newton linearisation), symmetric only to interpolation accuracy.
 * ``grid_fd_bilinear``: the paper's section VI.B: V on the grid by FFT, ∇V and ∇∇V by
   central finite differences, bilinear interpolation.
 * ``hermite_table``: bicubic Hermite patches of V, V_x, V_y from exact nodal
@@ -122,8 +117,6 @@ class RandomField:
             return self._direct(points, order=2)
         if method == "hermite_table":
             return self.hermite_table.evaluate(points)
-        if method == "spectral_hermite":
-            return self._spectral_hermite(points)
         return self._grid_fd_bilinear(points)
 
     def on_grid(self, nx: int, ny: int) -> GridSample:
@@ -320,31 +313,6 @@ class RandomField:
         return i0, (i0 + 1) % gx, j0, (j0 + 1) % gy, t, u
 
     @functools.cached_property
-    def _hermite_data(self) -> np.ndarray:
-        """Stack [V, Vx, Vy, Vxy, Vxx, Vyy, Vxxy, Vxyy] on the period grid, (Gx, Gy, 8)."""
-        orders = [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (0, 2), (2, 1), (1, 2)]
-        return _readonly(np.stack([self._synthesise(*o) for o in orders], axis=-1))
-
-    def _spectral_hermite(self, points: np.ndarray):
-        data = self._hermite_data
-        _, _, (hx, hy) = self._period_grid
-        i0, i1, j0, j1, t, u = self._cell(points)
-        corners = np.stack([data[i0, j0], data[i1, j0], data[i0, j1], data[i1, j1]], axis=1)
-        tx = _hermite_basis(t, hx)  # (value weights, slope weights) and their d/dx
-        ty = _hermite_basis(u, hy)
-        # field index triples (f, f_x, f_y, f_xy) for V, V_x, V_y
-        fields = {"v": (0, 1, 2, 3), "vx": (1, 4, 3, 6), "vy": (2, 3, 5, 7)}
-        out = {}
-        for name, idx in fields.items():
-            out[name] = _hermite_eval(corners[:, :, idx], tx, ty)
-        v = out["v"][0]
-        grad = np.stack([out["vx"][0], out["vy"][0]], axis=-1)
-        hess = np.empty((points.shape[0], 2, 2))
-        hess[:, 0, 0], hess[:, 0, 1] = out["vx"][1], out["vx"][2]
-        hess[:, 1, 0], hess[:, 1, 1] = out["vy"][1], out["vy"][2]
-        return v, grad, hess
-
-    @functools.cached_property
     def _fd_data(self) -> np.ndarray:
         """The paper's grid: V by FFT, then central differences: [V, Vx, Vy, Vxx, Vxy, Vyy]."""
         _, _, (hx, hy) = self._period_grid
@@ -372,38 +340,3 @@ class RandomField:
         )
         hess = vals[:, [3, 4, 4, 5]].reshape(-1, 2, 2)
         return vals[:, 0], vals[:, 1:3].copy(), hess
-
-
-def _hermite_basis(t: np.ndarray, h: float):
-    """Cubic Hermite weights on a cell of width h: value/slope weights at both nodes.
-
-    Returns (w, dw) with w[:, 0:2] the value weights at nodes 0, 1, w[:, 2:4] the
-    slope weights (already times h), and dw their derivatives in physical units.
-    """
-    t2, t3 = t * t, t * t * t
-    w = np.stack([2 * t3 - 3 * t2 + 1, -2 * t3 + 3 * t2, h * (t3 - 2 * t2 + t), h * (t3 - t2)], 1)
-    dw = np.stack(
-        [6 * t2 - 6 * t, -6 * t2 + 6 * t, h * (3 * t2 - 4 * t + 1), h * (3 * t2 - 2 * t)], 1
-    )
-    return w, dw / h
-
-
-def _hermite_eval(c: np.ndarray, tx, ty):
-    """Bicubic Hermite value, d/dx, d/dy from corner data c (N, 4 corners, [f, fx, fy, fxy]).
-
-    Corner order (i0,j0), (i1,j0), (i0,j1), (i1,j1).
-    """
-    wx, dwx = tx
-    wy, dwy = ty
-    # tensor of corner weights: corner (a, b) with a, b in {0, 1}
-    f, fx, fy, fxy = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
-    ax = np.array([0, 1, 0, 1])
-    by = np.array([0, 0, 1, 1])
-    vx_w, sx_w = wx[:, ax], wx[:, ax + 2]
-    vy_w, sy_w = wy[:, by], wy[:, by + 2]
-    dvx_w, dsx_w = dwx[:, ax], dwx[:, ax + 2]
-    dvy_w, dsy_w = dwy[:, by], dwy[:, by + 2]
-    value = np.sum(f * vx_w * vy_w + fx * sx_w * vy_w + fy * vx_w * sy_w + fxy * sx_w * sy_w, 1)
-    ddx = np.sum(f * dvx_w * vy_w + fx * dsx_w * vy_w + fy * dvx_w * sy_w + fxy * dsx_w * sy_w, 1)
-    ddy = np.sum(f * vx_w * dvy_w + fx * sx_w * dvy_w + fy * vx_w * dsy_w + fxy * sx_w * dsy_w, 1)
-    return value, ddx, ddy

@@ -30,7 +30,13 @@ BOUNDARIES = ("sine", "periodic")
 #: than it saves); a Brownian run resolves it per scene to ``hermite_table`` when
 #: the table of realisation 0 meets the 1e-6 relative ∇V target within the memory
 #: cap, else ``direct`` (`brownian_evaluation`).
-EVALUATIONS = ("auto", "direct", "spectral_hermite", "grid_fd_bilinear", "hermite_table")
+EVALUATIONS = ("auto", "direct", "grid_fd_bilinear", "hermite_table")
+#: Methods that were removed, with the method that replaces each: a scene asking for
+#: one is refused by name. ``spectral_hermite`` (exact derivatives on an FFT grid,
+#: bicubic Hermite interpolation per call) gave way to ``hermite_table``, the same
+#: interpolation of exact nodal derivatives with its patches built once and a
+#: compiled kernel.
+REMOVED_EVALUATIONS = {"spectral_hermite": "hermite_table"}
 #: Upper bound on the number of amplitudes Mx·My (memory and cost per evaluation).
 MAX_MODES = 2**20
 
@@ -62,6 +68,17 @@ def _pair(field: str, value: Any, convert) -> tuple:
 
 def _choice(field: str, value: Any, allowed: tuple[str, ...]) -> str:
     return validate.choice(value, f"potential.{field}", allowed)
+
+
+def _evaluation(value: Any) -> str:
+    """One of `EVALUATIONS`; a removed method is refused with its replacement."""
+    if isinstance(value, str) and value in REMOVED_EVALUATIONS:
+        raise _fail(
+            "evaluation",
+            f"{value!r} was removed; {REMOVED_EVALUATIONS[value]!r} replaces it "
+            f"(must be one of {', '.join(EVALUATIONS)})",
+        )
+    return _choice("evaluation", value, EVALUATIONS)
 
 
 @dataclass(frozen=True)
@@ -117,7 +134,7 @@ class PotentialParameters:
         set_ = object.__setattr__
         set_(self, "kind", _choice("kind", self.kind, KINDS))
         set_(self, "boundary", _choice("boundary", self.boundary, BOUNDARIES))
-        set_(self, "evaluation", _choice("evaluation", self.evaluation, EVALUATIONS))
+        set_(self, "evaluation", _evaluation(self.evaluation))
         amplitude = _real("amplitude", self.amplitude)
         if amplitude < 0:
             raise _fail("amplitude", f"V0 must be >= 0 (got {amplitude})")
