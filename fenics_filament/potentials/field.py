@@ -267,7 +267,7 @@ class RandomField:
         hess[:, 1, 1] = rowsum(p0, -cy * ky**2, -sy * ky**2)
         return v, grad, hess
 
-    # ---- gridded methods over one full period of the (continued) field
+    # ---- grid_fd_bilinear: the paper's grid over one full period of the (continued) field
     @functools.cached_property
     def _period_grid(self):
         """(full coefficient array F over the period grid, period, spacing)."""
