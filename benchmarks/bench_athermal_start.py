@@ -33,8 +33,8 @@ import numpy as np
 
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.output import write_json
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
+from fenics_filament.scene import scene_from_mapping
 
 
 def arguments(argv=None):

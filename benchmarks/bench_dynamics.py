@@ -15,7 +15,7 @@ import dolfinx_solver  # noqa: F401
 
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.scene import scene_from_mapping
 
 
 def measure(elements, count, steps, dt=0.01, solver=None):

@@ -37,8 +37,8 @@ from fenics_filament.ensemble.references import thermal_reference, unresolved_mo
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import sine_mode_functionals
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.static import solve_static
+from fenics_filament.scene import scene_from_mapping
 from fenics_filament.theory import thermal
 
 #: Burn-in in relaxation times of mode 1 (1/λ_1 ≈ 0.5 s for the paper's filament at 1 pN).

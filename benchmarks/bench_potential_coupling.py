@@ -20,8 +20,8 @@ from dolfinx import fem
 from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.problem import static_residual
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import load_scene
 from fenics_filament.potentials import sample_field
+from fenics_filament.scene import load_scene
 
 
 def best(fn, repeat=200):

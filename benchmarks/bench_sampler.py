@@ -38,7 +38,6 @@ import numpy as np
 
 from fenics_filament.ensemble.equilibrium import EquilibriumTask
 from fenics_filament.ensemble.runner import run_scene
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.sampling import (
     PCNLChain,
@@ -46,6 +45,7 @@ from fenics_filament.sampling import (
     amplitude_ladder,
     chain_statistics,
 )
+from fenics_filament.scene import scene_from_mapping
 
 
 def scene_table(args) -> dict:

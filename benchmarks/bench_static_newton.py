@@ -11,8 +11,8 @@ import numpy as np
 
 from fenics_filament.fe.newton import NewtonFailure
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.static import solve_static
+from fenics_filament.scene import scene_from_mapping
 
 L, EI = 20.0, 1.3e10 * 4.3e-12
 CASES = {

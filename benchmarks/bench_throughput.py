@@ -49,10 +49,10 @@ from scipy.linalg import lapack
 
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble.tasks import brownian_stepper
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.trajectory import Trajectory
 from fenics_filament.plan import brownian_solver
 from fenics_filament.potentials import brownian_evaluation
+from fenics_filament.scene import scene_from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
 DT = 0.01
@@ -1420,7 +1420,7 @@ def _cli_timed(args, env, cwd) -> tuple[float, float]:
 
 def main_job(repeats: int) -> dict:
     """``fenics-filament run`` on the built-in scene, one core: run and wall seconds per backend."""
-    from fenics_filament.io.scene import MAIN_SCENE
+    from fenics_filament.scene import MAIN_SCENE
 
     tmp = Path(tempfile.mkdtemp(prefix="ff_main_job_"))
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}

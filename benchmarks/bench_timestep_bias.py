@@ -13,7 +13,7 @@ from dataclasses import replace
 import dolfinx_solver  # noqa: F401
 
 from fenics_filament.ensemble.references import thermal_reference
-from fenics_filament.io.scene import main_scene
+from fenics_filament.scene import main_scene
 
 scene = main_scene()
 print("| Δt [s] | ⟨ΔL⟩ chain, implicit Euler [µm] | / Gibbs | steps per 30 s of physical time |")

@@ -33,10 +33,10 @@ from fenics_filament.analysis.control_variates import control_variate_mean
 from fenics_filament.analysis.references import athermal_reference
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.output import write_json
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.athermal import linear_response_excess_lengths
 from fenics_filament.potentials import sample_field
 from fenics_filament.potentials.parameters import paper_exponential_potential
+from fenics_filament.scene import scene_from_mapping
 
 
 def arguments(argv=None):

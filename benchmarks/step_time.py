@@ -29,7 +29,7 @@ from pathlib import Path
 import dolfinx_solver  # noqa: F401  (MPI before dolfinx)
 
 from fenics_filament.ensemble.tasks import brownian_stepper
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.scene import scene_from_mapping
 
 
 def paper_filament_scene(elements: int, filaments: int):

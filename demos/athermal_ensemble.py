@@ -23,7 +23,7 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 from mpi4py import MPI
 
 from fenics_filament.ensemble.runner import run_scene
-from fenics_filament.io.scene import load_scene
+from fenics_filament.scene import load_scene
 
 # ## The scene
 # A TOML file holds everything: filament, supports (pinned left, roller with the

@@ -44,8 +44,8 @@ from dolfinx.fem.petsc import NonlinearProblem
 
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.forms import reissner
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.static import solve_static
+from fenics_filament.scene import scene_from_mapping
 
 LENGTH = 20.0  # L0 [µm]
 TURNS = (0.25, 0.5, 1.0)  # the arcs: ML/EI = 2π × turns

@@ -29,7 +29,7 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 from mpi4py import MPI
 
 from fenics_filament.ensemble.runner import run_scene
-from fenics_filament.io.scene import load_scene, scene_from_mapping
+from fenics_filament.scene import load_scene, scene_from_mapping
 
 parser = argparse.ArgumentParser(description=__doc__)
 parser.add_argument("--scene", default=None, help="scene TOML (default: the small one below)")

@@ -23,8 +23,8 @@ import numpy as np
 
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.output import BeamWriter
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.static import solve_static
+from fenics_filament.scene import scene_from_mapping
 from fenics_filament.theory.elastica import cantilever_tip_load
 
 parser = argparse.ArgumentParser(description=__doc__)

@@ -24,8 +24,8 @@ from mpi4py import MPI
 
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.console import result_block
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
+from fenics_filament.scene import scene_from_mapping
 
 parser = argparse.ArgumentParser(description=__doc__)
 parser.add_argument("--tension", type=float, default=0.1)

@@ -80,8 +80,8 @@ from fenics_filament.cli import StopFlag
 from fenics_filament.ensemble import experiments
 from fenics_filament.io.output import write_csv, write_json
 from fenics_filament.io.plots import pyplot, save_figure
-from fenics_filament.io.scene import CONTROL_VARIATES, STARTS, scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
+from fenics_filament.scene import CONTROL_VARIATES, STARTS, scene_from_mapping
 from fenics_filament.units import thermal_energy
 
 QUICK = {"tensions": [0.01, 0.03, 0.1, 1.0, 5.0, 50.0], "systems": 2, "steps": 1200}

@@ -54,7 +54,7 @@ from fenics_filament.cli import StopFlag
 from fenics_filament.ensemble import experiments
 from fenics_filament.io.output import write_csv, write_json
 from fenics_filament.io.plots import pyplot, save_figure
-from fenics_filament.io.scene import Output, Time, load_scene
+from fenics_filament.scene import Output, Time, load_scene
 from fenics_filament.theory import thermal_excess_length
 from fenics_filament.units import thermal_energy
 

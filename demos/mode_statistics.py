@@ -57,8 +57,8 @@ from fenics_filament.cli import StopFlag
 from fenics_filament.ensemble import experiments
 from fenics_filament.io.output import write_csv, write_json
 from fenics_filament.io.plots import pyplot, save_figure
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials.parameters import paper_exponential_potential
+from fenics_filament.scene import scene_from_mapping
 from fenics_filament.theory import ensemble as theory_ensemble
 from fenics_filament.units import thermal_energy
 

@@ -28,9 +28,9 @@ __version__ = "0.1.0"
 
 #: Public name -> (module, attribute, needs dolfinx).
 _API = {
-    "load_scene": ("fenics_filament.io.scene", "load_scene", False),
-    "scene_from_mapping": ("fenics_filament.io.scene", "scene_from_mapping", False),
-    "main_scene": ("fenics_filament.io.scene", "main_scene", False),
+    "load_scene": ("fenics_filament.scene", "load_scene", False),
+    "scene_from_mapping": ("fenics_filament.scene", "scene_from_mapping", False),
+    "main_scene": ("fenics_filament.scene", "main_scene", False),
     "sample_field": ("fenics_filament.potentials", "sample_field", False),
     "resolve": ("fenics_filament.plan", "resolve", False),
     "RunPlan": ("fenics_filament.plan", "RunPlan", False),

@@ -27,8 +27,8 @@ import sys
 from fenics_filament.errors import RunIncomplete, SceneError
 from fenics_filament.estimate import available_memory, estimate, memory_problem
 from fenics_filament.io.console import NOTHING_TO_COMPUTE, reference_block, result_block
-from fenics_filament.io.scene import load_scene, main_scene, scene_json
 from fenics_filament.plan import resolve
+from fenics_filament.scene import load_scene, main_scene, scene_json
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 

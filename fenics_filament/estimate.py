@@ -73,10 +73,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from fenics_filament.io.console import nothing_to_compute
-from fenics_filament.io.scene import fixes_rigid_motion
 from fenics_filament.plan import as_plan
 from fenics_filament.potentials import sample_field
 from fenics_filament.potentials.patches import table_bytes
+from fenics_filament.scene import fixes_rigid_motion
 from fenics_filament.theory.thermal import MAX_CHAIN_DOFS
 
 MB = 1024**2

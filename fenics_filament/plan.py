@@ -1,11 +1,11 @@
 r"""The resolved run: what a scene means, worked out once (no dolfinx).
 
-A `Scene` (`fenics_filament.io.scene`) is what the user wrote; a `RunPlan`
+A `Scene` (`fenics_filament.scene`) is what the user wrote; a `RunPlan`
 is what a run of it uses, every default and every "auto" resolved:
 
 - ``dt``, the time step [s] (None without ``[time]``), owned by ``scheme``;
 - ``kT`` = k_B T [pN·µm];
-- ``drag`` = (ζ_∥, ζ_⊥, ζ_r) per unit length (`fenics_filament.io.scene.drag_coefficients`);
+- ``drag`` = (ζ_∥, ζ_⊥, ζ_r) per unit length (`fenics_filament.scene.drag_coefficients`);
 - ``newton``, the Newton settings of the run: ``[solver]``, in a Brownian run at
   T > 0 with the thermal step test (`brownian_solver`);
 - ``potential``, the potential with its ``evaluation`` resolved (``auto``:
@@ -30,9 +30,9 @@ import math
 from dataclasses import dataclass
 
 from fenics_filament.errors import SceneError
-from fenics_filament.io.scene import Scene, Solver, drag_coefficients
 from fenics_filament.potentials import brownian_evaluation
 from fenics_filament.potentials.parameters import PotentialParameters
+from fenics_filament.scene import Scene, Solver, drag_coefficients
 from fenics_filament.schemes import TimeScheme, time_scheme
 from fenics_filament.theory.thermal import tangent_angle_step_rms
 from fenics_filament.units import thermal_energy

@@ -1,6 +1,6 @@
 """Checks of single scene values: each returns the value or raises SceneError naming the key.
 
-Shared by the scene parser (`fenics_filament.io.scene`) and the potential
+Shared by the scene parser (`fenics_filament.scene`) and the potential
 parameters (`fenics_filament.potentials.parameters`).
 """
 

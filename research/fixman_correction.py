@@ -31,8 +31,8 @@ import numpy as np
 
 from fenics_filament.ensemble.references import thermal_reference
 from fenics_filament.ensemble.tasks import brownian_stepper
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.fixman import fixman_moments
+from fenics_filament.scene import scene_from_mapping
 
 
 def scene_for(elements: int, filaments: int, dt: float, steps: int):

@@ -34,7 +34,7 @@ import numpy as np
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.linearisation import sine_mode_functionals
-from fenics_filament.io.scene import drag_coefficients, scene_from_mapping
+from fenics_filament.scene import drag_coefficients, scene_from_mapping
 from fenics_filament.theory import thermal
 from fenics_filament.theory.strong_tension import mode_stiffness
 

@@ -22,7 +22,7 @@ the surface measure √det(Jᵀ C J) of the drag metric C on the inextensible ma
 stationary law of a C-projected Brownian scheme whose axial/shear modes are frozen (the
 Fixman bias; research/fixman_bias.py computes the same with the O(N) √det Z form).
 
-**Parameters** (the paper's filament, the defaults of fenics_filament/io/scene.py):
+**Parameters** (the paper's filament, the defaults of fenics_filament/scene.py):
 EI = 0.0559 pN µm², τ = 1 pN, kT = 4.0453e-3 pN µm (293 K), L = 20 µm;
 drag ζ_∥ = 2πη, ζ_⊥ = 4πη [pN s/µm²], ζ_r = 4πη r² = 7.6e-8 pN s (η = 1e-3 pN s/µm²,
 r² = A/π, A = 1.9e-5 µm²). ΔL is the thermal part (the static state is straight).

@@ -49,7 +49,7 @@ def pinned_roller_mapping(tension: float = 1.0, **overrides) -> dict:
 
 def pinned_roller_scene(tension: float = 1.0, **overrides):
     """`pinned_roller_mapping` as a validated scene (`scene_from_mapping`)."""
-    from fenics_filament.io.scene import scene_from_mapping
+    from fenics_filament.scene import scene_from_mapping
 
     return scene_from_mapping(pinned_roller_mapping(tension, **overrides))
 

@@ -24,7 +24,7 @@ from conftest import strip_timings
 
 from fenics_filament.cli import main
 from fenics_filament.ensemble.runner import run_scene
-from fenics_filament.io.scene import load_scene, scene_from_mapping
+from fenics_filament.scene import load_scene, scene_from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "demos" / "scenes"

@@ -11,8 +11,8 @@ import pytest
 from scipy.integrate import fixed_quad
 
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.static import solve_static
+from fenics_filament.scene import scene_from_mapping
 from fenics_filament.theory.elastica import (
     arc_tip_position,
     cantilever_tip_load,

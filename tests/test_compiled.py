@@ -18,7 +18,7 @@ import pytest
 from fenics_filament.ensemble.tasks import brownian_evaluation, brownian_stepper
 from fenics_filament.fe import compiled
 from fenics_filament.fe.newton import NewtonFailure
-from fenics_filament.io.scene import SceneError, scene_from_mapping
+from fenics_filament.scene import SceneError, scene_from_mapping
 
 SUPPORTS = {
     "pinned-roller": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},

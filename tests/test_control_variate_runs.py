@@ -12,7 +12,7 @@ import pytest
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.ensemble.tasks import TWIN_ATOL
 from fenics_filament.errors import SceneError
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.scene import scene_from_mapping
 
 #: Two 2 µm filaments of 12 elements, 1 µm apart, in an 8 × 8-mode exponential potential.
 BASE = {

@@ -9,7 +9,7 @@ from pathlib import Path
 import dolfinx_solver  # noqa: F401  (before dolfinx)
 
 from fenics_filament.ensemble.tasks import brownian_stepper
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.scene import scene_from_mapping
 from fenics_filament.schemes import SCHEME_CLASSES
 
 ROOT = Path(__file__).resolve().parents[1]

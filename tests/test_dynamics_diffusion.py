@@ -24,7 +24,7 @@ from conftest import assert_within
 from fenics_filament.analysis.statistics import mean_and_error
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.scene import scene_from_mapping
 
 
 @pytest.mark.parametrize("scheme", ["implicit_euler", "midpoint", "implicit_euler_gibbs"])

@@ -19,9 +19,9 @@ import pytest
 import scipy.linalg
 
 from fenics_filament.ensemble.tasks import brownian_evaluation, brownian_stepper
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.overdamped import NoiseCovarianceRefused
 from fenics_filament.physics.static import StaticSolver
+from fenics_filament.scene import scene_from_mapping
 from fenics_filament.theory import thermal
 
 ELEMENTS, DT = 40, 0.01

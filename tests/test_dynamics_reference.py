@@ -11,8 +11,8 @@ import fenics_filament.ensemble.brownian as tasks
 from fenics_filament.ensemble.references import thermal_reference
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.overdamped import StepStatistics
+from fenics_filament.scene import scene_from_mapping
 
 
 def _scene(left, right, force=0.0, steps=10, systems=1, elements=8):

@@ -9,8 +9,8 @@ import pytest
 
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.static import solve_static
+from fenics_filament.scene import scene_from_mapping
 
 
 def _scene(

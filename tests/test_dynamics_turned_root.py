@@ -18,8 +18,8 @@ import dolfinx_solver  # noqa: F401  (before dolfinx)
 import numpy as np
 
 from fenics_filament.ensemble.tasks import brownian_stepper
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.overdamped import MAX_SECTION_TURN
+from fenics_filament.scene import scene_from_mapping
 
 STATE = Path(__file__).parent / "data" / "main_job_seed1_before_step12385.npy"
 STEP = 12385

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import pytest
 
 from fenics_filament.analysis import references
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.scene import scene_from_mapping
 
 
 def _scene(left, right, temperature=None):

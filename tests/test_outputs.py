@@ -17,7 +17,7 @@ import pytest
 
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.plots import write_run_figures
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.scene import scene_from_mapping
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

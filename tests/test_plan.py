@@ -15,9 +15,9 @@ from conftest import BROWNIAN_SCENE
 
 from fenics_filament import plan as plan_module
 from fenics_filament.errors import SceneError
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.plan import resolve
 from fenics_filament.potentials import sampling
+from fenics_filament.scene import scene_from_mapping
 
 POTENTIAL = """
 [potential]
@@ -35,7 +35,7 @@ def test_resolve_imports_no_dolfinx():
     loads no dolfinx, so ``check`` and the guards run before any JIT."""
     code = (
         "import sys; from fenics_filament.plan import resolve; "
-        "from fenics_filament.io.scene import main_scene; p = resolve(main_scene()); "
+        "from fenics_filament.scene import main_scene; p = resolve(main_scene()); "
         "print(p.dt, p.scheme.name, 'dolfinx' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -18,10 +18,10 @@ from dolfinx import fem
 from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.problem import static_residual
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import Filament, Solver, Support, Supports
 from fenics_filament.physics.athermal import CoupledStaticSolver
 from fenics_filament.physics.static import StaticSolver
 from fenics_filament.potentials import PotentialParameters, sample_field
+from fenics_filament.scene import Filament, Solver, Support, Supports
 from fenics_filament.theory.ensemble import force_modes, linear_response_excess_length
 
 V0_PAPER = 1.0 / 256**2  # pN

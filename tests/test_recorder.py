@@ -33,7 +33,6 @@ from fenics_filament.errors import SceneError
 from fenics_filament.fe.linearisation import QuasiStaticBalance
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.console import result_block
-from fenics_filament.io.scene import load_scene
 from fenics_filament.physics.overdamped import StepStatistics
 from fenics_filament.physics.recorder import (
     AXIAL_FORCE,
@@ -43,6 +42,7 @@ from fenics_filament.physics.recorder import (
     Observable,
 )
 from fenics_filament.physics.trajectory import Snapshot, Trajectory
+from fenics_filament.scene import load_scene
 from fenics_filament.theory import local_tension as lt
 from fenics_filament.units import thermal_energy
 

@@ -21,7 +21,7 @@ from fenics_filament.ensemble import runner
 from fenics_filament.ensemble.runner import SharedProgress, parse_systems, run_scene
 from fenics_filament.errors import SceneError
 from fenics_filament.io.console import NOTHING_TO_COMPUTE, result_block, steps_for_plateau
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.scene import scene_from_mapping
 
 CLI = str(Path(sys.executable).parent / "fenics-filament")
 

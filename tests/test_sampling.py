@@ -25,7 +25,6 @@ from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.linearisation import sine_mode_functionals
 from fenics_filament.fe.system import LEFT, RIGHT, FilamentSystem
 from fenics_filament.forms import reissner
-from fenics_filament.io.scene import main_scene, scene_from_mapping
 from fenics_filament.potentials import EVALUATIONS, sample_field
 from fenics_filament.potentials.parameters import paper_exponential_potential
 from fenics_filament.sampling import (
@@ -34,6 +33,7 @@ from fenics_filament.sampling import (
     ReissnerChain,
     chain_statistics,
 )
+from fenics_filament.scene import main_scene, scene_from_mapping
 from fenics_filament.theory import thermal
 from fenics_filament.units import thermal_energy
 

@@ -18,7 +18,7 @@ from conftest import strip_timings
 
 from fenics_filament.errors import SceneError
 from fenics_filament.io.console import result_block
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.scene import scene_from_mapping
 
 BIN = Path(sys.executable).parent
 
@@ -182,7 +182,7 @@ def test_console_warns_when_the_chains_have_not_mixed(full):
 def test_main_equilibrium_scene_is_the_main_job_sampled():
     """demos/scenes/main_equilibrium.toml: the main job's filaments and loads, [sampling]
     in place of [time] (docs/sampling.md measures it)."""
-    from fenics_filament.io.scene import load_scene, main_scene
+    from fenics_filament.scene import load_scene, main_scene
 
     path = Path(__file__).parents[1] / "demos" / "scenes" / "main_equilibrium.toml"
     scene, main = load_scene(path), main_scene()

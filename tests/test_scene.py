@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from fenics_filament.errors import SceneError
-from fenics_filament.io.scene import default_scene, load_scene, scene_from_mapping
+from fenics_filament.scene import default_scene, load_scene, scene_from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
 

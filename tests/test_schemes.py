@@ -19,8 +19,8 @@ import scipy.sparse
 from fenics_filament.ensemble.tasks import brownian_stepper
 from fenics_filament.errors import SceneError
 from fenics_filament.fe.linearisation import excess_length_hessian
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.plan import resolve
+from fenics_filament.scene import scene_from_mapping
 from fenics_filament.schemes import SCHEME_CLASSES, time_scheme
 
 DT = 0.1

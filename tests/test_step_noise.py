@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from fenics_filament.ensemble.tasks import brownian_evaluation, brownian_stepper
-from fenics_filament.io.scene import scene_from_mapping
+from fenics_filament.scene import scene_from_mapping
 
 SUPPORTS = {
     "pinned-roller": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},

@@ -21,9 +21,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from fenics_filament.io.scene import Scene, fixes_rigid_motion
 from fenics_filament.plan import as_plan
 from fenics_filament.potentials import sample_field
+from fenics_filament.scene import Scene, fixes_rigid_motion
 from fenics_filament.schemes import ImplicitEulerGibbs
 from fenics_filament.theory import ensemble as theory_ensemble
 from fenics_filament.theory import strong_tension, thermal

@@ -5,9 +5,9 @@ from fenics_filament.analysis.references import athermal_reference, deviation
 from fenics_filament.analysis.statistics import ensemble_statistics
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.io.field_output import write_field_outputs
-from fenics_filament.io.scene import Scene
 from fenics_filament.physics.athermal import CoupledStaticSolver, system_result
 from fenics_filament.potentials import sample_field
+from fenics_filament.scene import Scene
 
 
 class AthermalTask:

@@ -24,7 +24,6 @@ from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.system import FilamentSystem, filament_results
 from fenics_filament.io.field_output import write_field_outputs
 from fenics_filament.io.output import BeamWriter
-from fenics_filament.io.scene import Scene, Solver
 from fenics_filament.physics.athermal import CoupledStaticSolver, linear_response_excess_lengths
 from fenics_filament.physics.overdamped import OverdampedStepper, StepFailure, StepStatistics
 from fenics_filament.physics.recorder import BROWNIAN_OBSERVABLES, EXCESS_LENGTH, Recorder
@@ -32,6 +31,7 @@ from fenics_filament.physics.static import solve_static
 from fenics_filament.physics.trajectory import Trajectory
 from fenics_filament.plan import RunPlan, resolve
 from fenics_filament.potentials import sample_field
+from fenics_filament.scene import Scene, Solver
 
 #: HDF5 time series: units of each dataset (attribute ``units``).
 TIMESERIES_UNITS = {o.name: o.units for o in BROWNIAN_OBSERVABLES} | {"time": "s"}

@@ -12,9 +12,9 @@ import numpy as np
 from fenics_filament.analysis.control_variates import control_variate_mean
 from fenics_filament.analysis.references import athermal_reference
 from fenics_filament.analysis.statistics import filament_ensemble, mean_and_error
-from fenics_filament.io.scene import Scene
 from fenics_filament.physics.overdamped import StepStatistics
 from fenics_filament.physics.recorder import BROWNIAN_OBSERVABLES, EXCESS_LENGTH, Recorder
+from fenics_filament.scene import Scene
 from fenics_filament.theory import local_tension
 from fenics_filament.units import thermal_energy
 

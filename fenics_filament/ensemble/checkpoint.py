@@ -30,10 +30,10 @@ import numpy as np
 
 from fenics_filament.errors import SceneError
 from fenics_filament.io.output import write_json
-from fenics_filament.io.scene import Scene
 from fenics_filament.physics.overdamped import StepStatistics
 from fenics_filament.physics.recorder import BROWNIAN_OBSERVABLES, EXCESS_LENGTH
 from fenics_filament.physics.trajectory import Snapshot
+from fenics_filament.scene import Scene
 
 #: Files of a results folder that a new run would replace (globs relative to ``out``).
 RESULT_FILES = (

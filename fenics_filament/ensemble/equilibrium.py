@@ -31,7 +31,6 @@ from fenics_filament.analysis.references import deviation
 from fenics_filament.analysis.statistics import filament_ensemble
 from fenics_filament.ensemble.protocol import Interrupted
 from fenics_filament.ensemble.references import add_unresolved_modes, thermal_reference
-from fenics_filament.io.scene import Scene, Time
 from fenics_filament.potentials import brownian_evaluation, sample_field
 from fenics_filament.sampling import (
     GaussianReference,
@@ -42,6 +41,7 @@ from fenics_filament.sampling import (
     chain_statistics,
 )
 from fenics_filament.sampling.diagnostics import RHAT_WARNING
+from fenics_filament.scene import Scene, Time
 from fenics_filament.units import thermal_energy
 
 #: The step δ a chain starts from when ``sampling.step`` is not given (then adapted).

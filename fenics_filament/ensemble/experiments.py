@@ -32,7 +32,7 @@ from fenics_filament.ensemble.checkpoint import differing_keys, resume_scene
 from fenics_filament.ensemble.merge import merge
 from fenics_filament.ensemble.runner import parse_systems, run_scene
 from fenics_filament.errors import SceneError
-from fenics_filament.io.scene import Scene
+from fenics_filament.scene import Scene
 
 
 def _systems(text: str) -> str:

@@ -33,8 +33,8 @@ from fenics_filament.ensemble import checkpoint as store
 from fenics_filament.ensemble.runner import write_summary
 from fenics_filament.ensemble.tasks import task_for
 from fenics_filament.errors import SceneError
-from fenics_filament.io.scene import Scene, load_scene, scene_from_mapping
 from fenics_filament.plan import resolve
+from fenics_filament.scene import Scene, load_scene, scene_from_mapping
 
 _SYSTEM_FILE = re.compile(r"system_(\d{4,})\.json$")
 

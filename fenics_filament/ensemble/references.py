@@ -9,9 +9,9 @@ the Brownian and the equilibrium tasks do.
 """
 
 from fenics_filament.analysis import references
-from fenics_filament.io.scene import Scene
 from fenics_filament.physics.linearised_chain import linearised_chain
 from fenics_filament.plan import RunPlan
+from fenics_filament.scene import Scene
 
 
 def thermal_reference(plan: RunPlan | Scene) -> dict | None:

@@ -41,9 +41,9 @@ from fenics_filament.fe.newton import NewtonFailure
 from fenics_filament.io.console import NOTHING_TO_COMPUTE, nothing_to_compute
 from fenics_filament.io.output import gather_systems, write_json
 from fenics_filament.io.plots import write_run_figures
-from fenics_filament.io.scene import Scene
 from fenics_filament.physics.overdamped import StepFailure
 from fenics_filament.plan import RunPlan, as_plan
+from fenics_filament.scene import Scene
 
 #: Environment variable: at most this many time steps per rank and invocation (test hook).
 MAX_STEPS_ENV = "FENICS_FILAMENT_MAX_STEPS"

@@ -2,8 +2,8 @@
 
 from fenics_filament.fe.system import FilamentSystem, filament_results
 from fenics_filament.io.output import BeamWriter
-from fenics_filament.io.scene import Scene
 from fenics_filament.physics.static import solve_static
+from fenics_filament.scene import Scene
 
 
 class StaticTask:

@@ -35,9 +35,9 @@ from fenics_filament.ensemble.equilibrium import EquilibriumTask
 from fenics_filament.ensemble.protocol import Interrupted
 from fenics_filament.ensemble.references import add_unresolved_modes
 from fenics_filament.ensemble.static_task import StaticTask
-from fenics_filament.io.scene import Scene
 from fenics_filament.plan import RunPlan, as_plan
 from fenics_filament.potentials import brownian_evaluation, sample_field
+from fenics_filament.scene import Scene
 
 __all__ = [
     "EQUIPARTITION_BANDS",

@@ -14,7 +14,7 @@ from petsc4py import PETSc
 import dolfinx.fem.petsc
 import numpy as np
 
-from fenics_filament.io.scene import Solver
+from fenics_filament.scene import Solver
 
 _counter = itertools.count()
 

@@ -40,7 +40,7 @@ from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.newton import RotationLimit, nonlinear_problem
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.forms import overdamped
-from fenics_filament.io.scene import Solver
+from fenics_filament.scene import Solver
 from fenics_filament.schemes import TimeScheme, beam_tangent
 
 # -- the tangent choice --------------------------------------------------------

@@ -21,7 +21,7 @@ import ufl
 from dolfinx import default_scalar_type, fem, mesh
 
 from fenics_filament.forms import reissner
-from fenics_filament.io.scene import Filament, Supports
+from fenics_filament.scene import Filament, Supports
 
 #: Facet (vertex) tags of the filament ends.
 LEFT, RIGHT = 1, 2

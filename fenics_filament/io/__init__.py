@@ -1,5 +1,4 @@
-"""Input and output: the scene (TOML in, validated), summaries (JSON), HDF5 and XDMF, plots.
+"""Output: summaries (JSON), HDF5 and XDMF, plots, the console's result block.
 
-`scene` imports neither dolfinx nor PETSc, so a scene
-is validated before any JIT compilation starts.
+The writers only; the scene they describe is `fenics_filament.scene`.
 """

@@ -32,9 +32,9 @@ so the summary does not depend on the number of ranks.
 
 from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.system import FilamentSystem, filament_results
-from fenics_filament.io.scene import Scene, Solver
 from fenics_filament.physics.static import StaticResult, StaticSolver
 from fenics_filament.potentials import RandomField
+from fenics_filament.scene import Scene, Solver
 from fenics_filament.theory import ensemble as theory_ensemble
 from fenics_filament.theory.ensemble import THEORY_MODES
 

@@ -32,11 +32,11 @@ from fenics_filament.fe.linearisation import assembled
 from fenics_filament.fe.newton import NewtonFailure, solve_checked
 from fenics_filament.fe.problem import fixed_dofs, free_dofs, overdamped_problem
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import Solver
 from fenics_filament.physics import step_noise
 from fenics_filament.physics.fixman import FixmanChain
 from fenics_filament.physics.noise import ThermalNoise
 from fenics_filament.physics.step_noise import COMPRESSION_SHEAR  # noqa: F401  (its home before)
+from fenics_filament.scene import Solver
 from fenics_filament.schemes import TimeScheme
 
 #: Thermal-load increments of the continuation retry of a failed solve.

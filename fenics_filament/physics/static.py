@@ -23,7 +23,7 @@ from fenics_filament.fe.coupling import PotentialCoupling
 from fenics_filament.fe.newton import NewtonFailure, solve_checked
 from fenics_filament.fe.problem import static_problem
 from fenics_filament.fe.system import FilamentSystem
-from fenics_filament.io.scene import Solver
+from fenics_filament.scene import Solver
 
 
 @dataclass

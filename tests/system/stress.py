@@ -160,8 +160,8 @@ def _advised_dt(scene: dict) -> float:
     import re
 
     from fenics_filament.errors import SceneError
-    from fenics_filament.io.scene import scene_from_mapping
     from fenics_filament.plan import resolve
+    from fenics_filament.scene import scene_from_mapping
 
     try:
         resolve(scene_from_mapping(scene))
@@ -374,7 +374,7 @@ def _dirichlet_holds(out: Path, scene: dict) -> bool | None:
     files = sorted((out / "xdmf").glob("system_*.h5"))
     if not files:
         return None
-    from fenics_filament.io.scene import scene_from_mapping
+    from fenics_filament.scene import scene_from_mapping
 
     resolved = scene_from_mapping(scene)
     x0, length = resolved.filament.origin[0], resolved.filament.length
@@ -532,9 +532,9 @@ def _release(scheme: str, temperature: float, dt: float, steps: int) -> dict:
 
     from fenics_filament.ensemble.tasks import brownian_stepper
     from fenics_filament.fe.system import FilamentSystem
-    from fenics_filament.io.scene import scene_from_mapping
     from fenics_filament.physics.overdamped import StepFailure
     from fenics_filament.physics.static import solve_static
+    from fenics_filament.scene import scene_from_mapping
 
     length, kappa = 5.0, 0.0559
     scene = scene_from_mapping(
@@ -592,7 +592,7 @@ def run_soak(case: Case, work: Path) -> dict:
     Peak RSS against a 10⁴-step run of the same scene; stopped once by SIGINT
     at 40 % (its checkpoint read back) and continued with ``--resume``.
     """
-    from fenics_filament.io.scene import MAIN_SCENE
+    from fenics_filament.scene import MAIN_SCENE
 
     work.mkdir(parents=True, exist_ok=True)
     rows = {}

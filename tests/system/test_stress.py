@@ -16,9 +16,9 @@ import pytest
 
 from fenics_filament import cli
 from fenics_filament.ensemble.checkpoint import load_checkpoint, save_checkpoint
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.physics.overdamped import StepStatistics
 from fenics_filament.physics.trajectory import Snapshot
+from fenics_filament.scene import scene_from_mapping
 
 ROOT = Path(__file__).resolve().parents[2]
 
