@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from fenics_filament.errors import SceneError
-from fenics_filament.io.scene import scene_from_mapping
 from fenics_filament.potentials import (
     EVALUATIONS,
     PotentialParameters,
@@ -12,6 +11,7 @@ from fenics_filament.potentials import (
     sample_field,
 )
 from fenics_filament.potentials.spectra import periodic_wavenumbers, sine_wavenumbers
+from fenics_filament.scene import scene_from_mapping
 
 CASES = [
     ("sine", "force_controlled"),
