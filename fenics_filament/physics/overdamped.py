@@ -35,6 +35,7 @@ from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.physics import step_noise
 from fenics_filament.physics.fixman import FixmanChain
 from fenics_filament.physics.noise import ThermalNoise
+from fenics_filament.physics.step_failures import NoiseCovarianceRefused, StepFailure  # noqa: F401
 from fenics_filament.physics.step_noise import COMPRESSION_SHEAR  # noqa: F401  (its home before)
 from fenics_filament.scene import Solver
 from fenics_filament.schemes import TimeScheme
@@ -52,17 +53,6 @@ CONTINUATION_STAGES = 4
 MAX_SECTION_TURN = np.pi
 
 
-class StepFailure(RuntimeError):
-    """A time step that no substep refinement could make converge."""
-
-    def __init__(self, system: int, step: int, depth: int, cause: NewtonFailure, hint: str):
-        self.system, self.step, self.depth, self.residual = system, step, depth, cause.residual
-        super().__init__(
-            f"system {system}, step {step}: Newton failed even on substeps of 1/2^{depth} "
-            f"of the step; last residual norm {cause.residual:.3e} ({hint})"
-        )
-
-
 class TurnedRoot(NewtonFailure):
     """A converged solve whose root turns a section by more than `MAX_SECTION_TURN`."""
 
@@ -73,21 +63,6 @@ class TurnedRoot(NewtonFailure):
             f"Newton solve {prefix!r} converged after {iterations} iterations to a root "
             f"that turns a section by {turn:.3g} rad (> {MAX_SECTION_TURN:.3g}) in one step: "
             "not the continuation of the start state",
-        )
-
-
-class NoiseCovarianceRefused(StepFailure):
-    """A step whose noise covariance 2kTΔt(C + ½ΔtK_soft) is not positive (Eq. (D19))."""
-
-    def __init__(self, system: int, step: int, dt: float, stable: float):
-        self.system, self.step, self.depth, self.residual = system, step, 0, float("nan")
-        self.largest_step = stable
-        RuntimeError.__init__(
-            self,
-            f"system {system}, step {step}: the thermal impulse covariance "
-            f"2kT dt (C + dt K_soft/2) of implicit_euler_gibbs is not positive at "
-            f"dt = {dt:g} s (compressed elements or a concave potential make K_soft "
-            f"negative); lower time.dt below {stable:.3g} s",
         )
 
 

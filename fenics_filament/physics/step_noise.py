@@ -28,6 +28,7 @@ from fenics_filament.fe.linearisation import QuasiStaticBalance
 from fenics_filament.fe.problem import free_dofs
 from fenics_filament.forms import overdamped as forms_overdamped
 from fenics_filament.physics.fixman import fixman_moments
+from fenics_filament.physics.step_failures import NoiseCovarianceRefused
 
 #: The shear stiffness a compressed element's K_soft borrows, in units of its |N_e|
 #: (Eq. (D19)): it keeps the element's negative string stiffness off its zig-zag.
@@ -268,8 +269,6 @@ def set_stiffness_noise(stepper, step: int, path: tuple[int, ...]) -> None:
         transverse.x.array[:] = stepper._start_scale * z[n:]
         refused = compiled.impulse(stepper.w_n.x.array, h, f)
         if refused == 1:
-            from fenics_filament.physics.overdamped import NoiseCovarianceRefused
-
             raise NoiseCovarianceRefused(
                 stepper.system_index, step, h, stepper._largest_stable_step()
             )
@@ -296,8 +295,6 @@ def _banded_impulse(stepper, z: np.ndarray, step: int, h: float) -> np.ndarray:
     try:
         factor = scipy.linalg.cholesky_banded(stepper._banded_covariance(h), lower=True)
     except np.linalg.LinAlgError:
-        from fenics_filament.physics.overdamped import NoiseCovarianceRefused  # it imports us
-
         raise NoiseCovarianceRefused(
             stepper.system_index, step, h, stepper._largest_stable_step()
         ) from None
