@@ -76,6 +76,38 @@ xdmf = false
 """
 
 
+#: The paper's exponential potential (V0 = 0.175 pN, ξ = 1.6 µm) on a coarse 16 × 16-mode,
+#: 30 × 60 µm box with a coarse table grid (1.2 MB): the backend, noise and lifetime tests.
+COARSE_EXPONENTIAL = {
+    "kind": "exponential",
+    "amplitude": 0.175,
+    "correlation_length": 1.6,
+    "box": [30.0, 60.0],
+    "modes": [16, 16],
+    "seed": 5,
+    "origin": [-5.0, -5.0],
+    "grid": [40, 80],
+}
+
+#: Supports of the backend tests: the paper's and a cantilever, both under an end load.
+SUPPORT_PAIRS = {
+    "pinned-roller": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},
+    "clamped-free": {"left": {"type": "clamped"}, "right": {"type": "free", "force": [1.0, 0.0]}},
+}
+
+#: A small exponential potential for the run-layer tests, as a TOML section to append
+#: to `BROWNIAN_SCENE`.
+SMALL_POTENTIAL_TOML = """
+[potential]
+kind = "exponential"
+amplitude = 0.175
+correlation_length = 0.5
+box = [2.0, 2.0]
+modes = [8, 8]
+seed = 5
+"""
+
+
 # -- the statistical assertion every statistical test makes ---------------------------
 
 #: Standard errors a statistical test allows between an estimate and its exact value: a

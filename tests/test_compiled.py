@@ -14,26 +14,15 @@ import dolfinx_solver  # noqa: F401
 
 import numpy as np
 import pytest
+from conftest import COARSE_EXPONENTIAL, SUPPORT_PAIRS
 
 from fenics_filament.ensemble.tasks import brownian_evaluation, brownian_stepper
 from fenics_filament.fe import compiled
 from fenics_filament.fe.newton import NewtonFailure
 from fenics_filament.scene import SceneError, scene_from_mapping
 
-SUPPORTS = {
-    "pinned-roller": {"left": {"type": "pinned"}, "right": {"type": "roller", "force": [1.0, 0.0]}},
-    "clamped-free": {"left": {"type": "clamped"}, "right": {"type": "free", "force": [1.0, 0.0]}},
-}
-POTENTIAL = {
-    "kind": "exponential",
-    "amplitude": 0.175,
-    "correlation_length": 1.6,
-    "box": [30.0, 60.0],
-    "modes": [16, 16],
-    "seed": 5,
-    "origin": [-5.0, -5.0],
-    "grid": [40, 80],  # a coarse table (1.2 MB): both backends read the same one
-}
+SUPPORTS = SUPPORT_PAIRS
+POTENTIAL = COARSE_EXPONENTIAL  # a coarse table (1.2 MB): both backends read the same one
 SCHEMES = ("implicit_euler_gibbs", "midpoint", "implicit_euler")
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from conftest import BROWNIAN_SCENE, strip_timings
+from conftest import BROWNIAN_SCENE, SMALL_POTENTIAL_TOML, strip_timings
 
 BIN = Path(sys.executable).parent
 CLI = str(BIN / "fenics-filament")
@@ -220,15 +220,7 @@ def test_resume_refuses_finished_systems_of_another_scene(reference, tmp_path):
     assert "result in" in refused.stderr and "(ensemble.seed changed)" in refused.stderr
 
 
-POTENTIAL = """
-[potential]
-kind = "exponential"
-amplitude = 0.175
-correlation_length = 0.5
-box = [2.0, 2.0]
-modes = [8, 8]
-seed = 5
-"""
+POTENTIAL = SMALL_POTENTIAL_TOML
 
 
 @pytest.mark.mpi

@@ -15,24 +15,14 @@ import weakref
 import dolfinx_solver  # noqa: F401
 
 import pytest
-from conftest import pinned_roller_scene
+from conftest import COARSE_EXPONENTIAL, pinned_roller_scene
 
 from fenics_filament.ensemble.tasks import brownian_evaluation, brownian_stepper
 from fenics_filament.fe.system import FilamentSystem
 from fenics_filament.physics.athermal import CoupledStaticSolver
 from fenics_filament.potentials.sampling import sample_field
 
-POTENTIAL = {
-    "kind": "exponential",
-    "amplitude": 0.175,
-    "correlation_length": 1.6,
-    "box": [30.0, 60.0],
-    "modes": [16, 16],
-    "seed": 5,
-    "origin": [-5.0, -5.0],
-    "grid": [40, 80],
-    "evaluation": "hermite_table",
-}
+POTENTIAL = {**COARSE_EXPONENTIAL, "evaluation": "hermite_table"}
 
 
 def _scene(backend, tangent="mip", potential=True):

@@ -11,7 +11,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import BROWNIAN_SCENE
+from conftest import BROWNIAN_SCENE, SMALL_POTENTIAL_TOML
 
 from fenics_filament import plan as plan_module
 from fenics_filament.errors import SceneError
@@ -19,15 +19,7 @@ from fenics_filament.plan import resolve
 from fenics_filament.potentials import sampling
 from fenics_filament.scene import scene_from_mapping
 
-POTENTIAL = """
-[potential]
-kind = "exponential"
-amplitude = 0.175
-correlation_length = 0.5
-box = [2.0, 2.0]
-modes = [8, 8]
-seed = 5
-"""
+POTENTIAL = SMALL_POTENTIAL_TOML
 
 
 def test_resolve_imports_no_dolfinx():
