@@ -244,7 +244,7 @@ def _check(args) -> int:
         except Exception as exc:  # noqa: BLE001  (a reference never fails a check)
             print(f"theory: no reference ({exc!r})", file=sys.stderr)
         else:
-            print(reference_block(scene, reference, unresolved), file=sys.stderr)
+            print(reference_block(plan, reference, unresolved), file=sys.stderr)
     elif args.references:
         print("theory: no thermal reference (a static or T = 0 scene)", file=sys.stderr)
     return EXIT_OK

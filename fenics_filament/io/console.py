@@ -360,9 +360,10 @@ def result_block(summary: dict, out) -> str:
     return "\n".join(lines)
 
 
-def reference_block(scene, reference: dict | None, unresolved: dict | None) -> str:
-    """What ``fenics-filament check`` prints of a thermal scene's references, before a run."""
-    lines = [f"theory for time.scheme = {scene.time.scheme!r}, dt = {scene.time.dt:g} s:"]
+def reference_block(plan, reference: dict | None, unresolved: dict | None) -> str:
+    """What ``fenics-filament check`` prints of a thermal scene's references, before a run
+    (``plan``: its `fenics_filament.plan.RunPlan`, whose scheme and Δt they are for)."""
+    lines = [f"theory for time.scheme = {plan.scheme.name!r}, dt = {plan.dt:g} s:"]
     if reference is None:
         lines.append("  no thermal reference (a potential: only the unresolved-modes correction)")
     elif "chain_scheme" not in reference:
@@ -378,7 +379,7 @@ def reference_block(scene, reference: dict | None, unresolved: dict | None) -> s
         if "known_bias" in reference:
             lines.append(f"  known_bias: {reference['known_bias']}")
     if unresolved is not None and "correction" in unresolved:
-        n, correction = scene.filament.elements, unresolved["correction"]
+        n, correction = plan.scene.filament.elements, unresolved["correction"]
         text = (
             f"  unresolved modes (n > {n}): +{correction:.4g} µm "
             "added as excess_length.mean_with_unresolved_modes"
