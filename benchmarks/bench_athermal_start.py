@@ -22,6 +22,7 @@ Prints a Markdown table and writes
 """
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -33,8 +34,9 @@ import numpy as np
 
 from fenics_filament.ensemble.runner import run_scene
 from fenics_filament.io.output import write_json
-from fenics_filament.potentials.parameters import paper_exponential_potential
-from fenics_filament.scene import scene_from_mapping
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_variance_reduction import paper_system_scene  # noqa: E402  (a sibling script)
 
 
 def arguments(argv=None):
@@ -53,17 +55,8 @@ def arguments(argv=None):
 
 
 def scene_for(start, args):
-    return scene_from_mapping(
-        {
-            "filament": {"length": 20.0, "elements": args.elements, "count": 5, "spacing": 10.0},
-            "supports": {"right": {"type": "roller", "force": [args.tension, 0.0]}},
-            "potential": paper_exponential_potential(),
-            "time": {"dt": 0.01, "steps": args.steps, "burn_in": 0},
-            "solver": {"rtol": 1e-6},
-            "ensemble": {"systems": args.systems, "seed": 5, "start": start},
-            "output": {"xdmf": False},
-        }
-    )
+    ensemble = {"systems": args.systems, "start": start}
+    return paper_system_scene(args.tension, args.elements, args.steps, 0, ensemble)
 
 
 def filament_series(folder: Path, systems: int) -> np.ndarray:

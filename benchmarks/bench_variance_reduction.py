@@ -56,24 +56,30 @@ def arguments(argv=None):
     return parser.parse_args(argv)
 
 
-def scene_for(tau, args):
+def paper_system_scene(tension, elements, steps, burn_in, ensemble):
+    """Five of the paper's filaments in the paper's potential under ``tension`` [pN] (the
+    scenes of demos/excess_length_vs_tension.py), Δt = 0.01 s; ``ensemble``: its keys."""
     return scene_from_mapping(
         {
-            "filament": {"length": 20.0, "elements": args.elements, "count": 5, "spacing": 10.0},
-            "supports": {"right": {"type": "roller", "force": [tau, 0.0]}},
+            "filament": {"length": 20.0, "elements": elements, "count": 5, "spacing": 10.0},
+            "supports": {"right": {"type": "roller", "force": [tension, 0.0]}},
             "potential": paper_exponential_potential(),
-            "time": {"dt": 0.01, "steps": args.steps, "burn_in": args.burn_in},
+            "time": {"dt": 0.01, "steps": steps, "burn_in": burn_in},
             "solver": {"rtol": 1e-6},
-            "ensemble": {
-                "systems": args.systems,
-                "seed": 5,
-                "control_variate": "athermal_twin",
-                "athermal_systems": args.controls,
-                "start": args.start,
-            },
+            "ensemble": {"seed": 5, **ensemble},
             "output": {"xdmf": False},
         }
     )
+
+
+def scene_for(tau, args):
+    ensemble = {
+        "systems": args.systems,
+        "control_variate": "athermal_twin",
+        "athermal_systems": args.controls,
+        "start": args.start,
+    }
+    return paper_system_scene(tau, args.elements, args.steps, args.burn_in, ensemble)
 
 
 def cost_ratio(rho, c_a, c_b):
