@@ -245,8 +245,8 @@ def test_the_equipartition_of_a_potential_run_is_spread_over_systems():
         }
         for k, pair in enumerate(tensions)
     ]
-    e = local_tension_equipartition(results, with_potential)
     f, kT = scene.filament, thermal_energy(scene.environment.temperature)
+    e = local_tension_equipartition(results, with_potential, kT)
     modes = np.arange(1, 12)
 
     def band(tau, a, b):

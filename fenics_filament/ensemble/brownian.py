@@ -297,7 +297,7 @@ class BrownianTask:
         if self.potential is not None:
             summary["potential_evaluation"] = self.potential.evaluation
         try:  # after the whole run: a failing reference must never cost the summary
-            equipartition = local_tension_equipartition(results, self.scene)
+            equipartition = local_tension_equipartition(results, self.scene, self.plan.kT)
         except Exception as exc:  # noqa: BLE001
             equipartition = {"error": f"local_tension_equipartition failed: {exc!r}"}
         if equipartition is not None:

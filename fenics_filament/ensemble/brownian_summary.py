@@ -16,7 +16,6 @@ from fenics_filament.physics.overdamped import StepStatistics
 from fenics_filament.physics.recorder import BROWNIAN_OBSERVABLES, EXCESS_LENGTH, Recorder
 from fenics_filament.scene import Scene
 from fenics_filament.theory import local_tension
-from fenics_filament.units import thermal_energy
 
 
 def control_variate_summary(results: list[dict], controls_only: list[dict], scene: Scene) -> dict:
@@ -138,7 +137,7 @@ EQUIPARTITION_BANDS = ((1, 7), (8, 20), (21, 60), (61, None))
 MAX_EQUIPARTITION_ELEMENTS = 1000
 
 
-def local_tension_equipartition(results: list[dict], scene: Scene) -> dict | None:
+def local_tension_equipartition(results: list[dict], scene: Scene, kT: float) -> dict | None:
     r"""The bending energy of the sine-mode bands at the recorded N(s), beside uniform τ.
 
     Per filament, from its time-averaged axial force profile N(s) (the
@@ -147,7 +146,8 @@ def local_tension_equipartition(results: list[dict], scene: Scene) -> dict | Non
     `fenics_filament.theory.local_tension.tension_operator_equipartition`), and
     their slowly-varying approximation ``local_average`` = Σ (kT/2)⟨κz²/(κz² + N(s))⟩,
     summed per band (`EQUIPARTITION_BANDS`, up to the mesh's elements − 1) and
-    averaged over the ensemble (stderr: the spread of the independent samples);
+    averaged over the ensemble (stderr: the spread of the independent samples), at the
+    run's ``kT`` (the plan's);
     ``uniform_tension`` = Σ (kT/2) κz²/(κz² + τ). None without a record or at
     T = 0; a note for supports other than pinned–roller (no sine modes), a profile
     under which the filament buckles, or more than `MAX_EQUIPARTITION_ELEMENTS`.
@@ -166,7 +166,6 @@ def local_tension_equipartition(results: list[dict], scene: Scene) -> dict | Non
             "note": f"not computed: {f.elements} elements exceed {MAX_EQUIPARTITION_ELEMENTS} "
             "(the exact operator sum is dense, O(elements^3) per filament at summary time)"
         }
-    kT = thermal_energy(scene.environment.temperature)
     top = f.elements - 1
     bands = [(a, min(b or top, top)) for a, b in EQUIPARTITION_BANDS if a <= top]
     modes = np.arange(1, top + 1)
